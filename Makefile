@@ -1,0 +1,35 @@
+# Two commands work on a fresh machine, set-up included:
+#   make demo   record data, train PrimeNet with lerobot-train, evaluate with lerobot-eval, print a table
+#   make test   the test suite (offline), against a plain non-editable `pip install .` of the project
+SHELL := /bin/bash
+# `python3.12` may be a pyenv shim that refuses to run; take the first interpreter that really is 3.12.
+PY312 := $(shell for p in python3.12 $(wildcard $(HOME)/.pyenv/versions/3.12*/bin/python3.12) /usr/local/bin/python3.12 /usr/bin/python3.12; do $$p -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))' 2>/dev/null && { echo $$p; break; }; done)
+VENV := .venv
+BIN := $(VENV)/bin
+DEPS_STAMP := $(VENV)/.deps-installed
+export HF_HUB_OFFLINE := 1
+
+.PHONY: venv install test demo clean-venv
+
+$(DEPS_STAMP): pyproject.toml
+	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
+	test -x $(BIN)/python || $(PY312) -m venv $(VENV)
+	$(BIN)/pip install ".[train,experts,test]"
+	@# torchcodec cannot load without a system FFmpeg; LeRobot then falls back to PyAV with a long traceback.
+	$(BIN)/pip uninstall -y -q torchcodec || true
+	touch $(DEPS_STAMP)
+
+venv: $(DEPS_STAMP)
+
+# A plain (non-editable) install of the current tree, as a user would have it.
+install: venv
+	$(BIN)/pip install -q --no-deps --force-reinstall .
+
+test: install
+	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q tests
+
+demo: install
+	$(BIN)/python eval/demo.py
+
+clean-venv:
+	rm -rf $(VENV)

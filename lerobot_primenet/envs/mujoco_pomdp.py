@@ -1,0 +1,181 @@
+"""Partially observed MuJoCo locomotion (the paper's MuJoCo setting) for any gymnasium MuJoCo task.
+
+Two POMDP modes, both of which hide the agent's exact velocity so that a history-based learner has a
+reason to look at (and copy from) past frames:
+
+* ``noisy_velocity`` -- the paper (section 4.3): Gaussian noise N(0, sigma^2), sigma = 0.2, added to the
+  joint velocities at every step;
+* ``positions_only`` -- velocities removed, as in the FCA authors' code and in PALR.
+* ``full`` -- no change (fully observed; for expert training and sanity checks).
+
+Which observation entries are joint velocities is *derived* from the task, not hard-coded: we set a
+state whose qvel entries have distinct values and look up where they appear in ``_get_obs()``.
+
+The observation is exposed as ``{"agent_pos": ...}`` so that LeRobot's ``preprocess_observation``
+turns it into ``observation.state``. ``info["true_observation"]`` always holds the clean, fully observed
+vector (for a privileged expert, e.g. DAgger labels), and ``info["is_success"]`` is True when the
+episode ran to its time limit without the robot falling (termination).
+"""
+
+from __future__ import annotations
+
+import os
+
+# Headless software rendering; must be chosen before mujoco is imported anywhere.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+POMDP_MODES = ("noisy_velocity", "positions_only", "full")
+GYM_ID = "lerobot_primenet/MujocoPOMDP-v0"
+
+
+def velocity_indices(env: gym.Env, seed: int = 0) -> np.ndarray:
+    """Indices of the observation entries that are joint velocities (qvel), derived from the task.
+
+    Sets qvel to distinct small values (inside the clipping range some tasks apply) with qpos left as
+    reset, and finds each value in the task's observation. Works for every gymnasium ``MujocoEnv``.
+    """
+    base = env.unwrapped
+    if not hasattr(base, "set_state") or not hasattr(base, "_get_obs"):
+        raise TypeError(f"{env.spec.id if env.spec else env} is not a gymnasium MuJoCo env (no set_state/_get_obs).")
+    base.reset(seed=seed)
+    qpos = base.data.qpos.copy()
+    qvel = 0.1234 + 0.0173 * np.arange(base.model.nv)
+    base.set_state(qpos, qvel)
+    obs = np.asarray(base._get_obs(), dtype=np.float64)
+    found = []
+    for value in qvel:
+        hits = np.flatnonzero(np.isclose(obs, value, rtol=0.0, atol=1e-9))
+        if len(hits) > 1:
+            raise RuntimeError(f"qvel value {value} appears {len(hits)} times in the observation; cannot tell.")
+        found.extend(hits.tolist())
+    base.reset(seed=seed)
+    return np.array(sorted(found), dtype=np.int64)
+
+
+class MujocoPOMDPWrapper(gym.Wrapper):
+    """Applies a POMDP mode to a MuJoCo task and exposes LeRobot-style dict observations.
+
+    Rendering is made cheap because ``lerobot-eval`` renders every step of up to 10 episodes and MuJoCo
+    software rendering is slow: frames are ``render_width`` x ``render_height`` and only every
+    ``render_every``-th step is drawn (the last frame is repeated in between); ``render_every=0`` never
+    calls MuJoCo's renderer and returns a tiny black frame.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        pomdp: str = "noisy_velocity",
+        velocity_noise_std: float = 0.2,
+        render_every: int = 1,
+    ):
+        super().__init__(env)
+        if pomdp not in POMDP_MODES:
+            raise ValueError(f"Unknown POMDP mode {pomdp!r}; choose one of {list(POMDP_MODES)}.")
+        if velocity_noise_std < 0:
+            raise ValueError(f"velocity_noise_std must be >= 0, got {velocity_noise_std}.")
+        if render_every < 0:
+            raise ValueError(f"render_every must be >= 0, got {render_every}.")
+        self.pomdp = pomdp
+        self.velocity_noise_std = float(velocity_noise_std)
+        self.render_every = int(render_every)
+        # Read now: gym.make of our own id later overwrites the base env's spec with its own.
+        self.task_id = env.spec.id if env.spec else type(env.unwrapped).__name__
+        self.time_limit = int(env.spec.max_episode_steps) if env.spec and env.spec.max_episode_steps else 1000
+        self.velocity_idx = velocity_indices(env)
+        full_dim = env.observation_space.shape[0]
+        self.kept_idx = (
+            np.setdiff1d(np.arange(full_dim), self.velocity_idx) if pomdp == "positions_only" else np.arange(full_dim)
+        )
+        self.observation_space = gym.spaces.Dict(
+            {"agent_pos": gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept_idx),), dtype=np.float32)}
+        )
+        self.metadata = {**env.metadata, "render_fps": fps_of(env)}
+        self._noise_rng = np.random.default_rng()
+        self._steps = 0
+        self._last_frame: np.ndarray | None = None
+
+    # --- observation ---------------------------------------------------------------------------------
+    def observe(self, true_obs: np.ndarray) -> np.ndarray:
+        """Map a clean observation to what the agent sees in this POMDP mode (float32)."""
+        obs = np.asarray(true_obs, dtype=np.float64).copy()
+        if self.pomdp == "noisy_velocity" and self.velocity_noise_std > 0:
+            obs[self.velocity_idx] += self._noise_rng.normal(0.0, self.velocity_noise_std, len(self.velocity_idx))
+        return obs[self.kept_idx].astype(np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        true_obs, info = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            self._noise_rng = np.random.default_rng(seed + 1)  # independent of the env's own RNG stream
+        self._steps = 0
+        self._last_frame = None
+        info = {**info, "true_observation": np.asarray(true_obs, dtype=np.float32), "is_success": False}
+        return {"agent_pos": self.observe(true_obs)}, info
+
+    def step(self, action):
+        true_obs, reward, terminated, truncated, info = self.env.step(action)
+        self._steps += 1
+        info = {
+            **info,
+            "true_observation": np.asarray(true_obs, dtype=np.float32),
+            "is_success": bool(truncated and not terminated),
+        }
+        return {"agent_pos": self.observe(true_obs)}, reward, terminated, truncated, info
+
+    # --- rendering -----------------------------------------------------------------------------------
+    def render(self):
+        if self.render_every == 0:
+            return np.zeros((16, 16, 3), dtype=np.uint8)
+        if self._last_frame is None or self._steps % self.render_every == 0:
+            self._last_frame = self.env.render()
+        return self._last_frame
+
+    # LeRobot's eval asks the (vector) env for these; a missing one kills an AsyncVectorEnv worker.
+    @property
+    def task_description(self) -> str:
+        return f"{self.task_id} ({self.pomdp})"
+
+    @property
+    def task(self) -> str:
+        return self.task_description
+
+    @property
+    def _max_episode_steps(self) -> int:
+        return self.time_limit
+
+
+def fps_of(env: gym.Env) -> int:
+    """Control frequency 1/dt of a MuJoCo task, rounded to the integer LeRobot datasets need."""
+    return max(1, round(1.0 / env.unwrapped.dt))
+
+
+def make_mujoco_pomdp_env(
+    task: str = "Hopper-v5",
+    pomdp: str = "noisy_velocity",
+    velocity_noise_std: float = 0.2,
+    episode_length: int | None = None,
+    render_mode: str | None = "rgb_array",
+    render_width: int = 128,
+    render_height: int = 128,
+    render_every: int = 1,
+) -> MujocoPOMDPWrapper:
+    """Build ``task`` (any gymnasium MuJoCo id, e.g. ``Hopper-v5``) wrapped in the chosen POMDP mode.
+
+    ``episode_length`` overrides the task's time limit (None keeps it). It is not called
+    ``max_episode_steps`` because ``gym.make`` would take that for itself and wrap us in a TimeLimit.
+    """
+    kwargs = {}
+    if render_mode is not None:
+        kwargs.update(render_mode=render_mode, width=render_width, height=render_height)
+    try:
+        env = gym.make(task, max_episode_steps=episode_length, disable_env_checker=True, **kwargs)
+    except gym.error.Error as e:
+        raise ValueError(f"Cannot make MuJoCo task {task!r}: {e}") from e
+    return MujocoPOMDPWrapper(env, pomdp=pomdp, velocity_noise_std=velocity_noise_std, render_every=render_every)
+
+
+def register_gym_env() -> None:
+    if GYM_ID not in gym.registry:
+        gym.register(id=GYM_ID, entry_point=make_mujoco_pomdp_env, disable_env_checker=True)

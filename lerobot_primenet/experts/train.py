@@ -1,0 +1,197 @@
+"""Train a fully observed MuJoCo expert with stable-baselines3, resumably.
+
+    python -m lerobot_primenet.experts.train --env Hopper-v5 --algo sac --total-steps 300000
+
+A run directory (default ``eval/runs/experts/<env>-<algo>-s<seed>``) holds ``checkpoint.zip`` plus
+the replay buffer, written every ``--checkpoint-every`` steps; running the same command again resumes
+from it, so a training that outlasts a working session continues in the next one. Every
+``--eval-every`` steps the deterministic policy is evaluated and a row is appended to
+``learning_curve.csv`` (plotted to ``learning_curve.png``). At the end the policy weights alone are
+exported to ``policy.zip`` with a ``card.json`` (algorithm, steps, seed, wall time, 20-episode return).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import PPO, SAC, TD3
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+ALGOS = {"sac": SAC, "td3": TD3, "ppo": PPO}
+
+
+@dataclass
+class ExpertArgs:
+    """Hyper-parameters of one expert run (defaults: SB3 / rl-zoo settings for MuJoCo)."""
+
+    env: str = "Hopper-v5"  # fully observed gymnasium MuJoCo task
+    algo: str = "sac"  # one of sac, td3, ppo
+    seed: int = 0  # seeds the env, the algorithm and torch
+    total_steps: int = 300_000  # environment steps to train for
+    learning_starts: int = 10_000  # random-action warm-up steps (off-policy algorithms)
+    eval_every: int = 10_000  # steps between deterministic evaluations (learning-curve rows)
+    eval_episodes: int = 5  # episodes per learning-curve evaluation
+    final_eval_episodes: int = 20  # episodes of the final evaluation written to the card
+    checkpoint_every: int = 25_000  # steps between resumable checkpoints (model + replay buffer)
+    run_dir: str = ""  # default: eval/runs/experts/<env>-<algo>-s<seed>
+    torch_threads: int = 1  # one thread each, so two trainings can share the 2 cores
+    extra: dict = field(default_factory=dict)  # algorithm kwargs, e.g. {"learning_rate": 3e-4}
+
+
+def evaluate(model, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
+    """Mean and std of the deterministic return over ``episodes`` seeded episodes."""
+    env = gym.make(env_id)
+    returns = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        done, total = False, 0.0
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+    env.close()
+    return float(np.mean(returns)), float(np.std(returns))
+
+
+class ProgressCheckpointEval(BaseCallback):
+    """tqdm progress, periodic evaluation to CSV and periodic resumable checkpoints."""
+
+    def __init__(self, args: ExpertArgs, run_dir: Path, wall_offset: float):
+        super().__init__()
+        self.args, self.run_dir = args, run_dir
+        self.wall_offset, self.start = wall_offset, time.time()
+        self.bar: tqdm | None = None
+
+    def wall_time(self) -> float:
+        return self.wall_offset + time.time() - self.start
+
+    def _on_training_start(self) -> None:
+        self.bar = tqdm(
+            total=self.args.total_steps, initial=self.num_timesteps, desc=self.args.env, unit="step", mininterval=10
+        )
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.model.n_envs)
+        step = self.num_timesteps
+        if step % self.args.eval_every == 0:
+            mean, std = evaluate(self.model, self.args.env, self.args.eval_episodes, seed=10_000)
+            with open(self.run_dir / "learning_curve.csv", "a", newline="") as f:
+                csv.writer(f).writerow([step, f"{mean:.2f}", f"{std:.2f}", f"{self.wall_time():.1f}"])
+            self.bar.set_postfix(eval_return=f"{mean:.0f}")
+            plot_learning_curve(self.run_dir)
+        if step % self.args.checkpoint_every == 0:
+            save_checkpoint(self.model, self.run_dir, step, self.wall_time())
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def save_checkpoint(model, run_dir: Path, step: int, wall_time: float) -> None:
+    """Write model + replay buffer atomically enough: the state file is written last."""
+    model.save(run_dir / "checkpoint.zip")
+    if hasattr(model, "replay_buffer"):
+        model.save_replay_buffer(run_dir / "replay_buffer.pkl")
+    (run_dir / "state.json").write_text(json.dumps({"steps": step, "wall_time_s": wall_time}))
+
+
+def plot_learning_curve(run_dir: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.reader(open(run_dir / "learning_curve.csv")))
+    if not rows:
+        return
+    steps, means, stds = (np.array([float(r[i]) for r in rows]) for i in range(3))
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.plot(steps, means)
+    ax.fill_between(steps, means - stds, means + stds, alpha=0.3)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("deterministic return")
+    ax.set_title(run_dir.name)
+    fig.tight_layout()
+    fig.savefig(run_dir / "learning_curve.png", dpi=100)
+    plt.close(fig)
+
+
+def train(args: ExpertArgs) -> Path:
+    if args.algo not in ALGOS:
+        raise ValueError(f"Unknown algo {args.algo!r}; choose one of {sorted(ALGOS)}.")
+    torch.set_num_threads(args.torch_threads)
+    run_dir = Path(args.run_dir or f"eval/runs/experts/{args.env}-{args.algo}-s{args.seed}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    algo = ALGOS[args.algo]
+    env = gym.make(args.env)
+    state_file = run_dir / "state.json"
+    wall_offset = 0.0
+    if state_file.exists() and (run_dir / "checkpoint.zip").exists():
+        state = json.loads(state_file.read_text())
+        model = algo.load(run_dir / "checkpoint.zip", env=env)
+        if hasattr(model, "replay_buffer") and (run_dir / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(run_dir / "replay_buffer.pkl")
+        wall_offset = state["wall_time_s"]
+        # Drop learning-curve rows written after the checkpoint (they would be repeated).
+        curve = run_dir / "learning_curve.csv"
+        if curve.exists():
+            rows = [r for r in csv.reader(open(curve)) if int(float(r[0])) <= state["steps"]]
+            with open(curve, "w", newline="") as f:
+                csv.writer(f).writerows(rows)
+        print(f"resuming {run_dir} from step {model.num_timesteps}")
+    else:
+        kwargs = dict(args.extra)
+        if args.algo != "ppo":
+            kwargs.setdefault("learning_starts", args.learning_starts)
+            kwargs.setdefault("buffer_size", args.total_steps)  # keep every transition, no bigger
+        model = algo("MlpPolicy", env, seed=args.seed, verbose=0, **kwargs)
+        (run_dir / "args.json").write_text(json.dumps(asdict(args), indent=2))
+    remaining = args.total_steps - model.num_timesteps
+    callback = ProgressCheckpointEval(args, run_dir, wall_offset)
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=False)
+        save_checkpoint(model, run_dir, model.num_timesteps, callback.wall_time())
+    mean, std = evaluate(model, args.env, args.final_eval_episodes, seed=20_000)
+    model.policy.save(run_dir / "policy.zip")
+    card = {
+        "env": args.env,
+        "algo": args.algo,
+        "steps": int(model.num_timesteps),
+        "seed": args.seed,
+        "wall_time_s": round(json.loads(state_file.read_text())["wall_time_s"], 1),
+        "eval_episodes": args.final_eval_episodes,
+        "eval_return_mean": round(mean, 1),
+        "eval_return_std": round(std, 1),
+        "hyperparameters": {**asdict(args), "run_dir": str(run_dir)},
+        "stable_baselines3": __import__("stable_baselines3").__version__,
+    }
+    (run_dir / "card.json").write_text(json.dumps(card, indent=2))
+    print(json.dumps(card, indent=2))
+    return run_dir
+
+
+def parse_args(argv: list[str] | None = None) -> ExpertArgs:
+    defaults = ExpertArgs()
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name, value in asdict(defaults).items():
+        flag = "--" + name.replace("_", "-")
+        if isinstance(value, dict):
+            parser.add_argument(flag, type=json.loads, default={}, help="JSON dict of algorithm kwargs")
+        else:
+            parser.add_argument(flag, type=type(value), default=value)
+    return ExpertArgs(**vars(parser.parse_args(argv)))
+
+
+if __name__ == "__main__":
+    train(parse_args())

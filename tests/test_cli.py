@@ -1,0 +1,105 @@
+"""End to end through LeRobot's own CLI, in fresh subprocesses: LeRobot's plugin discovery must find
+`primenet` and `mujoco_pomdp` by itself -- nothing imports lerobot_primenet for it, no PYTHONPATH, no
+`--*.discover_packages_path` flag, and the working directory is outside the source tree."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+from conftest import make_dataset
+
+BIN = Path(sys.executable).parent
+TIMEOUT = 300
+
+
+def run(cmd: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "PYTHONPATH": ""}
+    result = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT)
+    assert result.returncode == 0, f"{' '.join(cmd)} failed:\n{result.stdout[-3000:]}\n{result.stderr[-6000:]}"
+    return result
+
+
+ENV_ARGS = [
+    "--env.type=mujoco_pomdp",
+    "--env.task=Hopper-v5",
+    "--env.episode_length=30",
+    "--env.render_every=0",
+    "--eval.n_episodes=2",
+    "--eval.batch_size=2",
+]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A primenet checkpoint trained by `lerobot-train` with eval during training on the env type."""
+    work = tmp_path_factory.mktemp("cli")
+    make_dataset(work / "dataset", n_episodes=2, episode_length=20)
+    result = run(
+        [
+            str(BIN / "lerobot-train"),
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--dataset.repo_id=test/tiny",
+            f"--dataset.root={work / 'dataset'}",
+            "--dataset.use_imagenet_stats=false",
+            *ENV_ARGS,
+            "--steps=4",
+            "--batch_size=8",
+            "--env_eval_freq=4",
+            "--save_freq=4",
+            "--log_freq=2",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={work / 'train'}",
+        ],
+        cwd=work,
+    )
+    return work, result
+
+
+def test_lerobot_train_discovers_primenet_and_evaluates_during_training(trained):
+    work, result = trained
+    checkpoint = work / "train/checkpoints/last/pretrained_model"
+    expected = {"config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"}
+    assert expected <= {p.name for p in checkpoint.iterdir()}
+    assert json.loads((checkpoint / "config.json").read_text())["type"] == "primenet"
+    steps = [s["registry_name"] for s in json.loads((checkpoint / "policy_preprocessor.json").read_text())["steps"]]
+    assert steps.index("primenet_observation_check") < steps.index("normalizer_processor") < steps.index(
+        "primenet_key_input"
+    )
+    log = result.stdout + result.stderr
+    assert "avg_sum_reward" in log and "'n_episodes': 2" in log  # the in-training evaluation ran
+
+
+def test_lerobot_eval_runs_the_checkpoint(trained):
+    work, _ = trained
+    checkpoint = work / "train/checkpoints/last/pretrained_model"
+    run(
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            *ENV_ARGS,
+            f"--output_dir={work / 'eval'}",
+        ],
+        cwd=work,
+    )
+    info = json.loads((work / "eval/eval_info.json").read_text())
+    overall = info["overall"]
+    assert overall["n_episodes"] == 2
+    assert overall["avg_sum_reward"] > 0
+
+
+def test_plugin_is_imported_from_where_it_was_installed(tmp_path):
+    """Under `make test` the package is installed with a plain (non-editable) `pip install .`."""
+    result = run([sys.executable, "-c", "import lerobot_primenet; print(lerobot_primenet.__file__)"], cwd=tmp_path)
+    location = Path(result.stdout.strip())
+    if os.environ.get("PRIMENET_EXPECT_INSTALLED") == "1":
+        assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
