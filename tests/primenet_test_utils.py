@@ -6,25 +6,31 @@ import torch
 from torch.utils.data import default_collate
 
 
-def build_policy(dataset, **config_kwargs):
+def build_policy(dataset, policy_type: str = "primenet", **config_kwargs):
     """make_policy + make_pre_post_processors exactly as lerobot-train calls them."""
-    from lerobot.policies import make_policy, make_pre_post_processors
+    import lerobot_primenet  # noqa: F401  (registers the plugin's types in this process)
+    from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
 
-    from lerobot_primenet import PrimeNetConfig
-
-    config = PrimeNetConfig(device="cpu", push_to_hub=False, **config_kwargs)
+    config = make_policy_config(policy_type, device="cpu", push_to_hub=False, **config_kwargs)
     policy = make_policy(config, ds_meta=dataset.meta)
     preprocessor, postprocessor = make_pre_post_processors(config, dataset_stats=dataset.meta.stats)
     return policy, preprocessor, postprocessor
 
 
-def history_dataset(dataset, n_obs_steps: int):
-    """Re-open ``dataset`` with observation history, as lerobot-train does for n_obs_steps frames."""
-    from lerobot.datasets import LeRobotDataset
+def history_dataset(dataset, config):
+    """Re-open ``dataset`` with the history a policy config asks for, as lerobot-train does.
 
-    deltas = [i / dataset.fps for i in range(1 - n_obs_steps, 1)]
-    keys = [k for k in dataset.meta.features if k.startswith("observation.")]
-    return LeRobotDataset(dataset.repo_id, root=dataset.root, delta_timestamps={k: deltas for k in keys})
+    ``config`` may also be an int: the number of observation frames, with no action history.
+    """
+    from lerobot.datasets import LeRobotDataset
+    from lerobot.datasets.factory import resolve_delta_timestamps
+
+    if isinstance(config, int):
+        deltas = [i / dataset.fps for i in range(1 - config, 1)]
+        timestamps = {k: deltas for k in dataset.meta.features if k.startswith("observation.")}
+    else:
+        timestamps = resolve_delta_timestamps(config, dataset.meta)
+    return LeRobotDataset(dataset.repo_id, root=dataset.root, delta_timestamps=timestamps)
 
 
 def training_batch(dataset, indices, preprocessor):

@@ -72,7 +72,7 @@ def test_training_reduces_loss_of_both_modules(state_dataset):
 
 
 def _priming_grads_after_main_loss(policy, batch):
-    history, key = policy._split(batch)
+    history, key = policy.split_batch(batch)
     policy.zero_grad()
     action, _, _ = policy.model(history, key)
     torch.nn.functional.mse_loss(action, batch["action"]).backward()
@@ -193,5 +193,5 @@ def test_history_length_mismatch_is_rejected(state_dataset):
 def test_batch_that_skipped_the_preprocessor_is_rejected(state_dataset):
     policy, _, _ = build_policy(state_dataset)
     batch = training_batch(history_dataset(state_dataset, 2), range(4), lambda b: b)
-    with pytest.raises(KeyError, match="must go through its preprocessor"):
+    with pytest.raises(KeyError, match="must go through the policy.s preprocessor"):
         policy.forward(batch)

@@ -65,7 +65,7 @@ def test_select_action_sees_the_training_windows(recorded, options):
     assert torch.equal(first, first[-1:].expand_as(first))
     # And the policy's actions equal those computed on the training batch.
     with torch.no_grad():
-        train_actions, _, _ = policy.model(*policy._split(batch))
+        train_actions, _, _ = policy.model(*policy.split_batch(batch))
     torch.testing.assert_close(torch.cat(eval_actions), train_actions, rtol=0, atol=1e-6)
 
 

@@ -1,0 +1,80 @@
+"""What rendering costs in `lerobot-eval` on the mujoco_pomdp env type.
+
+    python eval/bench_eval_render.py --task Hopper-v5 --episodes 10
+
+Trains a small PrimeNet checkpoint with `lerobot-train` on recorded data (a random demonstrator:
+this measures the evaluation machinery, not the policy), then times `lerobot-eval` for the same
+episodes with every frame rendered, every 25th frame rendered, and no rendering. ``--episode-length``
+fixes the episode length for tasks that terminate (Hopper falls), so the step counts are comparable.
+Writes ``eval_render_<task>.md/.json`` to ``--out`` (default ``eval/results``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", default="Hopper-v5")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--batch-size", type=int, default=10, help="lerobot-eval --eval.batch_size")
+    parser.add_argument("--render-every", type=int, nargs="+", default=[1, 25, 0])
+    parser.add_argument("--out", type=Path, default=Path("eval/results"))
+    args = parser.parse_args(argv)
+
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.envs import MujocoPOMDPEnv
+
+    work = Path(tempfile.mkdtemp())
+    record_dataset(MujocoPOMDPEnv(task=args.task), None, "local/render", work / "dataset", 1000, seed=0)
+    subprocess.run(
+        [str(BIN / "lerobot-train"), "--policy.type=primenet", "--policy.device=cpu", "--policy.push_to_hub=false",
+         "--dataset.repo_id=local/render", f"--dataset.root={work / 'dataset'}", "--dataset.use_imagenet_stats=false",
+         "--steps=50", "--batch_size=32", "--save_freq=50", "--env_eval_freq=0", "--num_workers=0",
+         "--wandb.enable=false", f"--output_dir={work / 'train'}"],
+        check=True, capture_output=True,
+    )
+    checkpoint = work / "train/checkpoints/last/pretrained_model"
+    rows = []
+    for every in args.render_every:
+        out = work / f"eval_{every}"
+        start = time.time()
+        subprocess.run(
+            [str(BIN / "lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu",
+             "--env.type=mujoco_pomdp", f"--env.task={args.task}", f"--env.render_every={every}",
+             f"--eval.n_episodes={args.episodes}", f"--eval.batch_size={args.batch_size}", "--seed=0",
+             f"--output_dir={out}"],
+            check=True, capture_output=True,
+        )
+        wall = time.time() - start
+        overall = json.loads((out / "eval_info.json").read_text())["overall"]
+        rows.append({"render_every": every, "wall_s": round(wall, 1), "eval_s": round(overall["eval_s"], 1),
+                     "avg_sum_reward": overall["avg_sum_reward"], "n_episodes": overall["n_episodes"]})
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    meta = {"command": "python eval/bench_eval_render.py " + " ".join(argv or []), "commit": commit,
+            "date": time.strftime("%Y-%m-%d"), "task": args.task}
+    label = {0: "no rendering", 1: "every frame"}
+    lines = [f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",
+             "", "| rendering | wall time (s) | eval_s (s) | avg return |", "|---|---|---|---|"]
+    for r in rows:
+        name = label.get(r["render_every"], f"every {r['render_every']}th frame")
+        lines.append(f"| {name} | {r['wall_s']} | {r['eval_s']} | {r['avg_sum_reward']:.1f} |")
+    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {commit}, {meta['date']}\n"
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = f"eval_render_{args.task.split('-')[0].lower()}"
+    (args.out / f"{stem}.md").write_text(table)
+    (args.out / f"{stem}.json").write_text(json.dumps({**meta, "rows": rows}, indent=2))
+    print(table)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,128 @@
+"""Training speed of each policy type relative to vanilla BC, measured in one run.
+
+    python eval/bench_train_speed.py [--methods primenet bc] [--steps 300] [--batch-size 64]
+
+Every method is built by LeRobot's own factories (``make_policy`` / ``make_pre_post_processors``) on the
+same recorded Hopper dataset, and trained with its Adam preset on the same pre-collated, preprocessed
+batches, so the numbers compare the methods' optimisation steps (forward + backward + Adam), not data
+loading. Methods are timed in interleaved rounds so that background load hits all of them alike.
+Writes ``train_speed.md`` and ``train_speed.json`` to ``--out`` (default ``eval/results``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.data import default_collate
+
+
+def build(policy_type: str, dataset, overrides: dict):
+    from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
+
+    config = make_policy_config(policy_type, device="cpu", push_to_hub=False, **overrides)
+    policy = make_policy(config, ds_meta=dataset.meta)
+    preprocessor, _ = make_pre_post_processors(config, dataset_stats=dataset.meta.stats)
+    optimizer = config.get_optimizer_preset().build(policy.get_optim_params())
+    return policy, preprocessor, optimizer
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--methods", nargs="+", default=["bc", "primenet"])
+    parser.add_argument("--steps", type=int, default=300, help="timed steps per method")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--task", default="Hopper-v5")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=Path("eval/results"))
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+
+    from lerobot.datasets import LeRobotDataset
+
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.envs import MujocoPOMDPEnv
+
+    root = Path(tempfile.mkdtemp()) / "dataset"
+    recorded = record_dataset(MujocoPOMDPEnv(task=args.task), None, "local/speed", root, 2000, seed=0)
+    runs = {}
+    for method in args.methods:
+        policy, preprocessor, optimizer = build(method, recorded, {})
+        deltas = {
+            k: [i / recorded.fps for i in policy.config.observation_delta_indices]
+            for k in recorded.meta.features
+            if k.startswith("observation.")
+        }
+        if policy.config.action_delta_indices is not None:
+            deltas["action"] = [i / recorded.fps for i in policy.config.action_delta_indices]
+        data = LeRobotDataset("local/speed", root=root, delta_timestamps=deltas)
+        generator = torch.Generator().manual_seed(0)
+        batches = [
+            preprocessor(default_collate([data[int(i)] for i in torch.randint(len(data), (args.batch_size,), generator=generator)]))
+            for _ in range(8)
+        ]
+        runs[method] = {"policy": policy, "optimizer": optimizer, "batches": batches, "seconds": 0.0}
+
+    def step(run, i):
+        loss, _ = run["policy"].forward(run["batches"][i % len(run["batches"])])
+        run["optimizer"].zero_grad()
+        loss.backward()
+        run["optimizer"].step()
+
+    for run in runs.values():  # warm-up
+        run["policy"].train()
+        for i in range(10):
+            step(run, i)
+    per_round = max(1, args.steps // args.rounds)
+    for _ in range(args.rounds):
+        for run in runs.values():
+            start = time.perf_counter()
+            for i in range(per_round):
+                step(run, i)
+            run["seconds"] += time.perf_counter() - start
+    total_steps = per_round * args.rounds
+    base = args.methods[0]
+    results = {
+        m: {
+            "steps_per_s": total_steps / r["seconds"],
+            "relative_to_" + base: (total_steps / r["seconds"]) / (total_steps / runs[base]["seconds"]),
+            "parameters": sum(p.numel() for p in r["policy"].parameters()),
+        }
+        for m, r in runs.items()
+    }
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    meta = {
+        "command": "python eval/bench_train_speed.py " + " ".join(argv or []),
+        "commit": commit,
+        "date": time.strftime("%Y-%m-%d"),
+        "task": args.task,
+        "batch_size": args.batch_size,
+        "timed_steps_per_method": total_steps,
+        "torch_threads": args.threads,
+    }
+    lines = [
+        f"Training speed on {args.task} (batch {args.batch_size}, {total_steps} optimisation steps each, "
+        f"{args.threads} thread, interleaved rounds, one run)",
+        "",
+        f"| method | steps/s | relative to {base} | parameters |",
+        "|---|---|---|---|",
+    ]
+    for m, r in results.items():
+        lines.append(f"| {m} | {r['steps_per_s']:.0f} | {r['relative_to_' + base]:.2f} | {r['parameters']} |")
+    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {commit}, {meta['date']}\n"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "train_speed.md").write_text(table)
+    (args.out / "train_speed.json").write_text(json.dumps({**meta, "results": results}, indent=2))
+    print(table)
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Pieces every policy of the plugin shares: config base, backbones, history processors and queue."""

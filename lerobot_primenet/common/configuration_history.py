@@ -1,0 +1,168 @@
+"""Configuration shared by every policy of the plugin: behavioral cloning from an observation history.
+
+PrimeNet and all its baselines read the same inputs (a history of T frames, of which a key input k(x)
+is cut), build the same backbones and use the same optimizer preset, so a comparison between two
+``--policy.type`` values differs only in the method. Method configs subclass :class:`HistoryBCConfig`
+and add their own fields.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs import FeatureType, NormalizationMode, PreTrainedConfig
+from lerobot.optim import AdamConfig
+from lerobot.utils.constants import OBS_STATE
+
+KEY_INPUT_CHOICES = ("last_frame", "last_k_frames")
+LOSS_CHOICES = ("mse", "l1")
+
+
+def check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    """Raise a ValueError that names the option, the bad value and the allowed values."""
+    if value not in choices:
+        raise ValueError(f"Unknown value {value!r} for `{name}`; choose one of {list(choices)}.")
+
+
+@dataclass
+class HistoryBCConfig(PreTrainedConfig):
+    """Common fields of the plugin's policies (not a policy type itself).
+
+    Inputs: any of ``observation.state``, ``observation.environment_state`` and images
+    (``observation.image`` / ``observation.images.*``); output: ``action``. Training batches carry
+    every observation with a time axis of length ``n_obs_steps`` (oldest frame first), as
+    LeRobotDataset returns them for ``observation_delta_indices``.
+    """
+
+    # --- History and key input -------------------------------------------------------------------
+    # Number of observation frames in the history x = (x_{t-n+1}, ..., x_t). The paper stacks 2 frames
+    # on MuJoCo and 7 on CARLA.
+    n_obs_steps: int = 2
+    # What the key input k(x) is: "last_frame" is the paper's k(x) = x_t; "last_k_frames" is the most
+    # recent `key_frames` frames (must be fewer than `n_obs_steps`, or k(x) would be x itself).
+    key_input: str = "last_frame"
+    # Number of frames in the key input when `key_input="last_k_frames"` (ignored for "last_frame").
+    key_frames: int = 1
+
+    # --- Loss ------------------------------------------------------------------------------------
+    # Behavioral-cloning loss: "mse" (the paper's MuJoCo setting) or "l1" (its CARLA setting).
+    loss: str = "mse"
+
+    # --- Architecture (shared backbones, see lerobot_primenet.common.backbones) --------------------
+    # Hidden layer sizes of the MLP trunk(s). Two hidden layers plus the action head are the paper's
+    # "three-layer MLP" on MuJoCo.
+    hidden_dims: tuple[int, ...] = (256, 256)
+    # Output channels of the small CNN image encoder's convolutions (kernel 8/4/3, stride 4/2/1 for
+    # the first three, 3/1 afterwards). No pretrained weights: nothing is downloaded.
+    image_encoder_channels: tuple[int, ...] = (32, 64, 64)
+    # Size of the feature vector each camera's CNN produces.
+    image_feature_dim: int = 256
+
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.MEAN_STD,
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
+    )
+
+    # --- Optimizer preset (Adam, as in the paper) ------------------------------------------------
+    # The paper uses 1e-4 on HalfCheetah/Ant and 1e-5 on Hopper with batch size 64.
+    optimizer_lr: float = 1e-4
+    optimizer_betas: tuple[float, float] = (0.9, 0.999)
+    optimizer_eps: float = 1e-8
+    optimizer_weight_decay: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_choice("key_input", self.key_input, KEY_INPUT_CHOICES)
+        check_choice("loss", self.loss, LOSS_CHOICES)
+        if self.n_obs_steps < 1:
+            raise ValueError(f"`n_obs_steps` must be >= 1, got {self.n_obs_steps}.")
+        if self.key_input == "last_k_frames" and not 1 <= self.key_frames < self.n_obs_steps:
+            raise ValueError(
+                f"`key_input='last_k_frames'` needs 1 <= key_frames < n_obs_steps so that k(x) is a strict "
+                f"part of the history, got key_frames={self.key_frames} with n_obs_steps={self.n_obs_steps} "
+                "(a history of length 1 has no older frames to leave out)."
+            )
+        if not self.hidden_dims or any(d <= 0 for d in self.hidden_dims):
+            raise ValueError(f"`hidden_dims` must be a non-empty list of positive sizes, got {self.hidden_dims}.")
+
+    # --- LeRobot hooks -----------------------------------------------------------------------------
+    @property
+    def observation_delta_indices(self) -> list[int]:
+        """History frames LeRobotDataset returns for every observation key: t-n+1, ..., t."""
+        return list(range(1 - self.n_obs_steps, 1))
+
+    @property
+    def action_delta_indices(self) -> list[int] | None:
+        """Only the current action by default; methods that need past actions override this."""
+        return None
+
+    @property
+    def reward_delta_indices(self) -> None:
+        return None
+
+    @property
+    def key_frame_indices(self) -> list[int]:
+        """Positions on the history's time axis (0 = oldest) that make up the key input k(x)."""
+        n_key = 1 if self.key_input == "last_frame" else self.key_frames
+        return list(range(self.n_obs_steps - n_key, self.n_obs_steps))
+
+    @property
+    def observation_features(self) -> dict:
+        """The input features the networks read, as stock LeRobot policies do: ``observation.state``,
+        ``observation.environment_state`` and every camera. Other ``observation.*`` keys are ignored."""
+        return {
+            key: ft
+            for key, ft in (self.input_features or {}).items()
+            if (ft.type is FeatureType.STATE and key == OBS_STATE)
+            or ft.type is FeatureType.ENV
+            or ft.type is FeatureType.VISUAL
+        }
+
+    @property
+    def action_dim(self) -> int:
+        return self.output_features["action"].shape[0]
+
+    def backbone_kwargs(self) -> dict:
+        """Keyword arguments of :class:`~lerobot_primenet.common.backbones.PolicyNetwork` shared by methods."""
+        return {
+            "features": self.observation_features,
+            "action_dim": self.action_dim,
+            "hidden_dims": tuple(self.hidden_dims),
+            "image_channels": tuple(self.image_encoder_channels),
+            "image_feature_dim": self.image_feature_dim,
+        }
+
+    def get_optimizer_preset(self) -> AdamConfig:
+        return AdamConfig(
+            lr=self.optimizer_lr,
+            betas=self.optimizer_betas,
+            eps=self.optimizer_eps,
+            weight_decay=self.optimizer_weight_decay,
+        )
+
+    def get_scheduler_preset(self) -> None:
+        """Constant learning rate (LeRobot ships no plain linear decay without `diffusers`)."""
+        return None
+
+    def validate_features(self) -> None:
+        """Fail early, naming the problem, when the dataset or env cannot feed this policy."""
+        if not self.observation_features:
+            given = sorted((self.input_features or {}).keys())
+            raise ValueError(
+                f"{type(self).__name__} needs at least one observation input: `observation.state`, "
+                "`observation.environment_state` or an image (`observation.image`, `observation.images.*`). "
+                f"The dataset/env provides only: {given}."
+            )
+        if "action" not in (self.output_features or {}):
+            raise ValueError(f"An `action` output feature is needed; got {sorted((self.output_features or {}))}.")
+        for key, ft in self.observation_features.items():
+            expected_ndim = 3 if ft.type is FeatureType.VISUAL else 1
+            if len(ft.shape) != expected_ndim:
+                raise ValueError(
+                    f"Feature `{key}` has shape {tuple(ft.shape)}; expected "
+                    + ("(channels, height, width) for images." if expected_ndim == 3 else "a flat vector (dim,).")
+                )
