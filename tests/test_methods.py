@@ -12,6 +12,12 @@ METHODS = [
     ("primenet", {}),
     ("bc", {}),
     ("bc", {"observation_input": "key"}),
+    ("average_ensemble", {}),
+    ("history_dropout", {}),
+    ("keyframe", {}),
+    ("fca", {}),
+    ("rap", {}),
+    ("palr", {}),
 ]
 
 

@@ -146,3 +146,12 @@ class PolicyNetwork(nn.Module):
         if fusion_input is not None and self.fusion_stage == "late":
             x = torch.cat([x, fusion_input], dim=-1)
         return self.head(x), hiddens
+
+
+def make_mlp(in_dim: int, hidden_dims: tuple[int, ...], out_dim: int) -> nn.Sequential:
+    """Plain ReLU MLP for the methods' auxiliary heads (KeyFrame's APM, FCA's adversary)."""
+    layers: list[nn.Module] = []
+    for size in hidden_dims:
+        layers += [nn.Linear(in_dim, size), nn.ReLU()]
+        in_dim = size
+    return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))
