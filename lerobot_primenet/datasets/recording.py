@@ -29,6 +29,11 @@ def random_actor(action_low: np.ndarray, action_high: np.ndarray) -> Actor:
     return lambda obs, info, rng: rng.uniform(action_low, action_high).astype(np.float32)
 
 
+def expert_actor(expert) -> Actor:
+    """A privileged expert: it acts on the true, fully observed state, whatever the POMDP mode."""
+    return lambda obs, info, rng: expert(info["true_observation"])
+
+
 def record_dataset(
     env_cfg: MujocoPOMDPEnv,
     actor: Actor | None,
@@ -37,8 +42,13 @@ def record_dataset(
     num_frames: int,
     seed: int = 0,
     actor_name: str = "random",
+    action_noise_std: float = 0.0,
 ) -> LeRobotDataset:
     """Roll out ``actor`` in ``env_cfg`` until ``num_frames`` transitions are recorded.
+
+    ``action_noise_std`` > 0 perturbs the *executed* action with Gaussian noise (DART, Laskey et al.
+    2017) while the recorded label stays the actor's clean action, so the data covers the states a
+    slightly-off learner reaches.
 
     Episode ``i`` is reset with seed ``seed + i``; the last episode is cut at ``num_frames``. ``root``
     must not exist yet: a recording never overwrites a dataset. Returns the dataset reopened from disk.
@@ -74,7 +84,11 @@ def record_dataset(
             while not done and recorded < num_frames:
                 action = np.asarray(actor(obs["agent_pos"], info, rng), dtype=np.float32)
                 dataset.add_frame({"observation.state": obs["agent_pos"], "action": action, "task": task})
-                obs, _, terminated, truncated, info = env.step(action)
+                executed = action
+                if action_noise_std > 0:
+                    noise = rng.normal(0.0, action_noise_std, action.shape)
+                    executed = np.clip(action + noise, env.action_space.low, env.action_space.high)
+                obs, _, terminated, truncated, info = env.step(executed.astype(np.float32))
                 done = terminated or truncated
                 recorded += 1
                 progress.update()
@@ -89,6 +103,7 @@ def record_dataset(
         "velocity_noise_std": env_cfg.velocity_noise_std,
         "observation": "as seen by the policy (POMDP applied at recording time)",
         "actor": actor_name,
+        "dart_action_noise_std": action_noise_std,
         "seed": seed,
         "num_frames": recorded,
         "num_episodes": episode,

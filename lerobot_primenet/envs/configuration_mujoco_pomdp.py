@@ -39,8 +39,9 @@ class MujocoPOMDPEnv(EnvConfig):
         velocity_noise_std: sigma of the Gaussian noise on joint velocities in ``noisy_velocity`` mode.
         episode_length: time limit in steps; None keeps the task's own (1000 for locomotion).
         render_width / render_height: size of the frames ``lerobot-eval`` writes to its videos.
-        render_every: draw every n-th step only (MuJoCo software rendering is ~10 frames/s here);
-            0 disables rendering entirely (black frames), for fast evaluation.
+        render_every: draw every n-th step only (MuJoCo software rendering is ~10 frames/s here, which
+            at every step would cost ~15x the env + policy step); 0 disables rendering (black frames).
+            The default 25 keeps the videos (5 frames/s on Hopper) at a fraction of the eval time.
     """
 
     task: str | None = "Hopper-v5"
@@ -49,7 +50,7 @@ class MujocoPOMDPEnv(EnvConfig):
     episode_length: int | None = None
     render_width: int = 128
     render_height: int = 128
-    render_every: int = 1
+    render_every: int = 25
     fps: int = 0  # filled in from the task (1/dt); any value given is checked against it
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "agent_pos": OBS_STATE})

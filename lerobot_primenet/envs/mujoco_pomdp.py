@@ -69,7 +69,7 @@ class MujocoPOMDPWrapper(gym.Wrapper):
         env: gym.Env,
         pomdp: str = "noisy_velocity",
         velocity_noise_std: float = 0.2,
-        render_every: int = 1,
+        render_every: int = 25,
     ):
         super().__init__(env)
         if pomdp not in POMDP_MODES:
@@ -159,7 +159,7 @@ def make_mujoco_pomdp_env(
     render_mode: str | None = "rgb_array",
     render_width: int = 128,
     render_height: int = 128,
-    render_every: int = 1,
+    render_every: int = 25,
 ) -> MujocoPOMDPWrapper:
     """Build ``task`` (any gymnasium MuJoCo id, e.g. ``Hopper-v5``) wrapped in the chosen POMDP mode.
 

@@ -7,7 +7,8 @@ the replay buffer, written every ``--checkpoint-every`` steps; running the same 
 from it, so a training that outlasts a working session continues in the next one. Every
 ``--eval-every`` steps the deterministic policy is evaluated and a row is appended to
 ``learning_curve.csv`` (plotted to ``learning_curve.png``). At the end the policy weights alone are
-exported to ``policy.zip`` with a ``card.json`` (algorithm, steps, seed, wall time, 20-episode return).
+exported as ``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps, seed, wall time,
+20-episode return, actor architecture); ``--ship`` also copies them into the package.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
+from .expert import export_sb3_actor
+
+SHIPPED = Path(__file__).parent / "shipped"
 ALGOS = {"sac": SAC, "td3": TD3, "ppo": PPO}
 
 
@@ -45,6 +49,7 @@ class ExpertArgs:
     run_dir: str = ""  # default: eval/runs/experts/<env>-<algo>-s<seed>
     torch_threads: int = 1  # one thread each, so two trainings can share the 2 cores
     extra: dict = field(default_factory=dict)  # algorithm kwargs, e.g. {"learning_rate": 3e-4}
+    ship: bool = False  # also copy the exported actor + card into the package (lerobot_primenet/experts/shipped)
 
 
 def evaluate(model, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
@@ -163,7 +168,6 @@ def train(args: ExpertArgs) -> Path:
         model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=False)
         save_checkpoint(model, run_dir, model.num_timesteps, callback.wall_time())
     mean, std = evaluate(model, args.env, args.final_eval_episodes, seed=20_000)
-    model.policy.save(run_dir / "policy.zip")
     card = {
         "env": args.env,
         "algo": args.algo,
@@ -176,8 +180,12 @@ def train(args: ExpertArgs) -> Path:
         "hyperparameters": {**asdict(args), "run_dir": str(run_dir)},
         "stable_baselines3": __import__("stable_baselines3").__version__,
     }
-    (run_dir / "card.json").write_text(json.dumps(card, indent=2))
-    print(json.dumps(card, indent=2))
+    expert = export_sb3_actor(model, env, card, run_dir / "expert")
+    if args.ship:
+        stem = SHIPPED / args.env
+        export_sb3_actor(model, env, card, stem)
+        print(f"shipped {stem}.safetensors / .json")
+    print(json.dumps(expert.card, indent=2))
     return run_dir
 
 
@@ -188,6 +196,8 @@ def parse_args(argv: list[str] | None = None) -> ExpertArgs:
         flag = "--" + name.replace("_", "-")
         if isinstance(value, dict):
             parser.add_argument(flag, type=json.loads, default={}, help="JSON dict of algorithm kwargs")
+        elif isinstance(value, bool):
+            parser.add_argument(flag, action="store_true")
         else:
             parser.add_argument(flag, type=type(value), default=value)
     return ExpertArgs(**vars(parser.parse_args(argv)))

@@ -1,0 +1,57 @@
+"""Experts: exported actors reproduce stable-baselines3 exactly; shipped experts beat random play."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lerobot_primenet.experts.expert import Expert, export_sb3_actor, list_shipped
+
+TASKS = ["Hopper-v5", "HalfCheetah-v5", "Ant-v5"]
+
+
+@pytest.mark.parametrize("algo", ["SAC", "TD3"])
+def test_exported_actor_matches_sb3_deterministic_policy(tmp_path, algo):
+    import stable_baselines3
+
+    env = gym.make("Hopper-v5")
+    model = getattr(stable_baselines3, algo)("MlpPolicy", env, seed=0, buffer_size=10)
+    exported = export_sb3_actor(model, env, {"env": "Hopper-v5", "algo": algo}, tmp_path / "expert")
+    loaded = Expert.load(tmp_path / "expert")
+    obs = np.random.default_rng(0).normal(size=(16, 11)).astype(np.float32)
+    expected, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(exported(obs), expected, atol=1e-6)
+    np.testing.assert_allclose(loaded(obs[0]), expected[0], atol=1e-6)
+    assert loaded.card["actor"]["obs_dim"] == 11 and loaded.env_id == "Hopper-v5"
+
+
+def rollout_return(env_id: str, act, steps: int, seed: int = 0) -> float:
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    total = 0.0
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(act(obs))
+        total += float(reward)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return total
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_shipped_expert_beats_random_play(task):
+    if task not in list_shipped():
+        pytest.skip(f"no expert shipped for {task} yet (see the experts issue)")
+    expert = Expert.shipped(task)
+    rng = np.random.default_rng(0)
+    space = gym.make(task).action_space
+    random_return = rollout_return(task, lambda o: rng.uniform(space.low, space.high), 300)
+    expert_return = rollout_return(task, expert, 300)
+    assert expert_return > random_return + 300
+    for key in ("algo", "steps", "seed", "wall_time_s", "eval_return_mean", "eval_episodes"):
+        assert key in expert.card
+
+
+def test_unknown_shipped_expert_is_a_clear_error():
+    with pytest.raises(ValueError, match="No shipped expert for 'Nope-v0'"):
+        Expert.shipped("Nope-v0")
