@@ -103,3 +103,27 @@ def test_plugin_is_imported_from_where_it_was_installed(tmp_path):
     location = Path(result.stdout.strip())
     if os.environ.get("PRIMENET_EXPECT_INSTALLED") == "1":
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
+
+
+BASELINES = ["bc", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"]
+
+
+@pytest.mark.parametrize("policy_type", BASELINES)
+def test_every_baseline_trains_and_evaluates_through_the_cli(tmp_path, policy_type):
+    make_dataset(tmp_path / "dataset", n_episodes=2, episode_length=20)
+    short_env = ["--env.type=mujoco_pomdp", "--env.task=Hopper-v5", "--env.episode_length=10", "--env.render_every=0"]
+    run(
+        [str(BIN / "lerobot-train"), f"--policy.type={policy_type}", "--policy.device=cpu",
+         "--policy.push_to_hub=false", "--dataset.repo_id=test/tiny", f"--dataset.root={tmp_path / 'dataset'}",
+         "--dataset.use_imagenet_stats=false", "--steps=2", "--batch_size=8", "--save_freq=2", "--env_eval_freq=0",
+         "--num_workers=0", "--wandb.enable=false", f"--output_dir={tmp_path / 'train'}"],
+        cwd=tmp_path,
+    )
+    checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
+    assert json.loads((checkpoint / "config.json").read_text())["type"] == policy_type
+    run(
+        [str(BIN / "lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu", *short_env,
+         "--eval.n_episodes=1", "--eval.batch_size=1", f"--output_dir={tmp_path / 'eval'}"],
+        cwd=tmp_path,
+    )
+    assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1
