@@ -18,11 +18,13 @@ from lerobot.policies.utils import populate_queues
 from lerobot.utils.constants import ACTION
 from torch import Tensor
 
+from ..hub.card import ModelCardMixin
 from .processor_history import add_key_input, key_input_name
 
 
-class HistoryPolicyMixin:
-    """Per-episode history queue and batch splitting for a ``PreTrainedPolicy`` with a HistoryBCConfig."""
+class HistoryPolicyMixin(ModelCardMixin):
+    """Per-episode history queue and batch splitting for a ``PreTrainedPolicy`` with a HistoryBCConfig;
+    the plugin's offline model card for pushes to the Hub."""
 
     @property
     def feature_keys(self) -> list[str]:

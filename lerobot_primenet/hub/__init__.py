@@ -1,0 +1,1 @@
+"""Hugging Face Hub support: offline model cards and pushing existing checkpoints."""
