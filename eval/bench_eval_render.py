@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
         rows.append({"render_every": every, "wall_s": round(wall, 1), "eval_s": round(overall["eval_s"], 1),
                      "avg_sum_reward": overall["avg_sum_reward"], "n_episodes": overall["n_episodes"]})
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    meta = {"command": "python eval/bench_eval_render.py " + " ".join(argv or []), "commit": commit,
+    meta = {"command": "python eval/bench_eval_render.py " + " ".join(sys.argv[1:] if argv is None else argv), "commit": commit,
             "date": time.strftime("%Y-%m-%d"), "task": args.task}
     label = {0: "no rendering", 1: "every frame"}
     lines = [f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",

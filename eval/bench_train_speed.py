@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -34,7 +35,12 @@ def build(policy_type: str, dataset, overrides: dict):
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--methods", nargs="+", default=["bc", "primenet"])
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        default=["bc", "primenet", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"],
+        help="policy types; the first is the reference",
+    )
     parser.add_argument("--steps", type=int, default=300, help="timed steps per method")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
     parser.add_argument("--batch-size", type=int, default=64)
@@ -99,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict:
     }
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     meta = {
-        "command": "python eval/bench_train_speed.py " + " ".join(argv or []),
+        "command": "python eval/bench_train_speed.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "commit": commit,
         "date": time.strftime("%Y-%m-%d"),
         "task": args.task,

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
+import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -167,7 +168,7 @@ def main(argv: list[str] | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     meta = {
-        "command": "python eval/toy_regression.py " + " ".join(argv or []),
+        "command": "python eval/toy_regression.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "commit": commit,
         "date": time.strftime("%Y-%m-%d"),
         "wall_time_s": round(time.time() - start, 1),
