@@ -20,3 +20,9 @@ def test_priming_steers_extrapolation(tmp_path):
     assert rmse["x^4"]["ood_f2"]["mean"] < 0.5 * rmse["x^4"]["ood_f1"]["mean"]
     assert rmse["x^5"]["ood_f1"]["mean"] < 0.5 * rmse["0"]["ood_f1"]["mean"]
     assert (tmp_path / "learned_curves.png").exists() and (tmp_path / "table.md").exists()
+
+
+def test_readme_results_are_the_committed_result_files():
+    import update_readme
+
+    assert update_readme.main(["--check"]) == 0, "README.md is out of date: run python eval/update_readme.py"

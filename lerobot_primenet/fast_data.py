@@ -1,0 +1,94 @@
+"""A fast in-memory training path for benchmarks, with exactly LeRobotDataset's window semantics.
+
+``lerobot-train``'s loader builds every history window sample by sample (~5 ms each here). For the small
+state/image datasets of the benchmarks the whole dataset fits in memory, so :class:`InMemoryWindows`
+loads it once into tensors and gathers windows for a whole batch with one indexing operation:
+
+* the frames of ``delta_timestamps`` (``round(delta * fps)`` frames from the sample), clamped to the
+  sample's episode -- copies of the first frame before an episode starts, of the last after it ends;
+* ``<key>_is_pad`` flags exactly where LeRobotDataset sets them;
+* images as float32 in [0, 1], channel first (LeRobot's ``ToTensor`` conversion).
+
+``tests/test_fast_data.py`` checks that its batches equal LeRobotDataset's for the same indices. Video
+datasets are not supported here (they need per-frame decoding): use ``lerobot-train`` for those.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from lerobot.datasets import LeRobotDataset
+from torch import Tensor
+
+INDEX_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
+
+
+class InMemoryWindows:
+    """All frames of a LeRobotDataset as tensors; ``batch(indices)`` returns what LeRobotDataset's
+    ``__getitem__`` + ``default_collate`` would return for those indices."""
+
+    def __init__(self, dataset: LeRobotDataset, delta_timestamps: dict[str, list[float]] | None):
+        meta = dataset.meta
+        if meta.video_keys:
+            raise ValueError(
+                f"InMemoryWindows does not decode videos ({meta.video_keys}); train video datasets with lerobot-train."
+            )
+        self.fps = meta.fps
+        self.tasks = [str(t) for t in meta.tasks.index]
+        hf = dataset.hf_dataset
+        self.columns: dict[str, Tensor] = {}
+        for key, feature in meta.features.items():
+            if key not in hf.column_names:
+                continue
+            if feature["dtype"] == "image":
+                # The dataset's transform yields float CHW in [0, 1] (uint8 / 255); keep uint8 in memory
+                # (4x smaller) -- x * 255 rounds back exactly, and / 255 reproduces the same floats.
+                images = torch.stack([torch.as_tensor(np.asarray(image)) for image in hf[key]])
+                if images.is_floating_point():
+                    images = (images * 255).round().to(torch.uint8)
+                else:  # raw (N, H, W, C) uint8
+                    images = images.permute(0, 3, 1, 2).contiguous()
+                self.columns[key] = images
+            else:
+                values = torch.as_tensor(np.asarray(hf[key]))
+                self.columns[key] = values.unsqueeze(-1) if values.ndim == 1 and key not in INDEX_KEYS else values
+        self.image_keys = [k for k, f in meta.features.items() if f["dtype"] == "image"]
+        episodes = self.columns["episode_index"].long()
+        starts = torch.as_tensor(np.asarray(meta.episodes["dataset_from_index"]), dtype=torch.long)
+        ends = torch.as_tensor(np.asarray(meta.episodes["dataset_to_index"]), dtype=torch.long)
+        episode_ids = torch.as_tensor(np.asarray(meta.episodes["episode_index"]), dtype=torch.long)
+        lookup_start = torch.zeros(int(episode_ids.max()) + 1, dtype=torch.long)
+        lookup_end = torch.zeros_like(lookup_start)
+        lookup_start[episode_ids], lookup_end[episode_ids] = starts, ends
+        self.episode_start, self.episode_end = lookup_start[episodes], lookup_end[episodes]
+        self.deltas = {
+            key: torch.tensor([round(d * self.fps) for d in values], dtype=torch.long)
+            for key, values in (delta_timestamps or {}).items()
+        }
+        self.num_frames = len(episodes)
+
+    def __len__(self) -> int:
+        return self.num_frames
+
+    def _values(self, key: str, rows: Tensor) -> Tensor:
+        values = self.columns[key][rows]
+        if key in self.image_keys:
+            values = values.to(torch.float32) / 255.0
+        return values
+
+    def batch(self, indices: Tensor) -> dict:
+        indices = torch.as_tensor(indices, dtype=torch.long)
+        out: dict = {}
+        for key in self.columns:
+            if key in self.deltas:
+                query = indices[:, None] + self.deltas[key][None, :]
+                start, end = self.episode_start[indices, None], self.episode_end[indices, None]
+                out[f"{key}_is_pad"] = (query < start) | (query >= end)
+                out[key] = self._values(key, torch.maximum(start, torch.minimum(end - 1, query)))
+            else:
+                out[key] = self._values(key, indices)
+        out["task"] = [self.tasks[int(i)] for i in out["task_index"]]
+        return out
+
+    def sample(self, batch_size: int, generator: torch.Generator) -> dict:
+        return self.batch(torch.randint(self.num_frames, (batch_size,), generator=generator))
