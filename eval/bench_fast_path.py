@@ -1,0 +1,83 @@
+"""Samples/s of the fast training path vs `lerobot-train`, same policy, data and flags, one run.
+
+    python eval/bench_fast_path.py [--policy primenet] [--batch-size 64] [--num-workers 2]
+
+Each trainer runs twice, for ``--short`` and ``--long`` steps; the difference of the wall times cancels
+start-up (imports, dataset loading), so samples/s = (long - short) * batch / (t_long - t_short).
+Writes ``fast_path_speed.md/.json`` to ``--out`` (default ``eval/results``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+
+
+def timed(cmd: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", default="primenet")
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
+    parser.add_argument("--short", type=int, default=50)
+    parser.add_argument("--long", type=int, default=300)
+    parser.add_argument("--frames", type=int, default=5000)
+    parser.add_argument("--out", type=Path, default=Path("eval/results"))
+    args = parser.parse_args(argv)
+
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.envs import MujocoPOMDPEnv
+
+    work = Path(tempfile.mkdtemp())
+    record_dataset(MujocoPOMDPEnv(task="Hopper-v5"), None, "local/fast", work / "dataset", args.frames, seed=0)
+    common = [f"--policy.type={args.policy}", "--policy.device=cpu", "--policy.push_to_hub=false",
+              "--dataset.repo_id=local/fast", f"--dataset.root={work / 'dataset'}",
+              "--dataset.use_imagenet_stats=false", f"--batch_size={args.batch_size}", "--save_checkpoint=false",
+              "--log_freq=1000", "--wandb.enable=false", "--seed=0"]
+    trainers = {
+        "lerobot-train": [str(BIN / "lerobot-train"), *common, f"--num_workers={args.num_workers}", "--env_eval_freq=0"],
+        "fast_train": [sys.executable, "-m", "lerobot_primenet.fast_train", *common],
+    }
+    rows = {}
+    for name, cmd in trainers.items():
+        times = {steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"])
+                 for steps in (args.short, args.long)}
+        seconds = times[args.long] - times[args.short]
+        rows[name] = {"wall_s": times, "samples_per_s": (args.long - args.short) * args.batch_size / seconds}
+    ratio = rows["fast_train"]["samples_per_s"] / rows["lerobot-train"]["samples_per_s"]
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    command = "python eval/bench_fast_path.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    table = "\n".join([
+        f"Training throughput, {args.policy} on {args.frames} Hopper frames, batch {args.batch_size} "
+        f"(lerobot-train with {args.num_workers} loader workers), one run",
+        "",
+        "| trainer | samples/s |",
+        "|---|---|",
+        *[f"| {name} | {row['samples_per_s']:.0f} |" for name, row in rows.items()],
+        "",
+        f"fast path / lerobot-train = **{ratio:.1f}x**",
+        "",
+        f"`{command}` at commit {commit}, {time.strftime('%Y-%m-%d')}",
+    ]) + "\n"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "fast_path_speed.md").write_text(table)
+    (args.out / "fast_path_speed.json").write_text(json.dumps(
+        {"command": command, "commit": commit, "date": time.strftime("%Y-%m-%d"), "ratio": ratio, "rows": rows},
+        indent=2))
+    print(table)
+
+
+if __name__ == "__main__":
+    main()
