@@ -47,6 +47,10 @@ class _BaselinePolicy(HistoryPolicyMixin, PreTrainedPolicy):
     def build(self) -> None:
         raise NotImplementedError
 
+    def history_embedding_module(self):
+        """The layer whose output is the history embedding (for the copycat diagnostics' probe)."""
+        return self.network.trunk[-1]
+
     def history_network(self, **kwargs) -> PolicyNetwork:
         return PolicyNetwork(n_frames=self.config.n_obs_steps, **self.config.backbone_kwargs(), **kwargs)
 
@@ -93,6 +97,9 @@ class AverageEnsemblePolicy(_BaselinePolicy):
 
     def predict(self, history, key):
         return 0.5 * (self.history_member(history)[0] + self.key_member(key)[0])
+
+    def history_embedding_module(self):
+        return self.history_member.trunk[-1]
 
     def forward(self, batch, reduction: str = "mean"):
         history, key = self.split_batch(batch)
@@ -228,6 +235,9 @@ class RAPPolicy(_BaselinePolicy):
     def build(self) -> None:
         self.history_module = self.history_network()
         self.frame_module = self.key_network(fusion_dim=self.config.hidden_dims[-1], fusion_stage="late")
+
+    def history_embedding_module(self):
+        return self.history_module.trunk[-1]
 
     def residual_and_embedding(self, history: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         residual, hiddens = self.history_module(history)

@@ -84,6 +84,10 @@ class PrimeNetPolicy(HistoryPolicyMixin, PreTrainedPolicy):
     def predict(self, history: dict[str, Tensor], key: dict[str, Tensor]) -> Tensor:
         return self.model(history, key)[0]
 
+    def history_embedding_module(self) -> nn.Module:
+        """The main module's last hidden layer (before zeta joins, for late fusion): the diagnostics' probe."""
+        return self.model.main.trunk[-1]
+
     def in_priming_stage(self) -> bool:
         """True while two-stage training is still in its first (priming-only) stage."""
         return (

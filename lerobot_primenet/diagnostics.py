@@ -1,0 +1,208 @@
+"""Copycat diagnostics for any LeRobot policy checkpoint on any LeRobot dataset.
+
+    python -m lerobot_primenet.diagnostics --policy-path outputs/run/checkpoints/last/pretrained_model \\
+        --dataset-root data/hopper --repo-id local/hopper [--samples 2000] [--out diagnostics.json]
+
+Three measurements (PrimeNet paper, appendix F; FCA; PALR):
+
+* **do(x)** -- replace the observation history by copies of the current frame (a counterfactual
+  stationary history, "previous action = 0") and measure how much the action changes. It runs through
+  the policy's own inference path (preprocessor + ``reset`` + ``select_action``, one frame at a time),
+  so it works for any policy that keeps its own history (``n_action_steps`` is forced to 1 where the
+  config has it, so every call re-plans). Reported: mean |change| per action dimension divided by the
+  dataset's action std (0 = the policy ignores the past). With ``--accel-index`` and ``--speed-key``
+  (driving) also the paper's metric: the fraction of moving (speed > 0) and accelerating (accel > 0)
+  samples whose action turns to stop/brake (accel <= 0) under do(x) (paper: 66% vanilla BC, 28% PrimeNet).
+* **do(zeta)** (PrimeNet with ``zeta_source=output``) -- replace each sample's priming variable by another
+  sample's and report |change of the action| / |change of zeta|: how strongly f follows its prime.
+* **previous-action probe** -- ridge regression from the policy's history embedding to a_{t-1}, R^2 on
+  held-out samples (what FCA and PALR try to remove), beside the R^2 of a_{t-1} from a_t alone. The
+  embedding is the output of ``policy.history_embedding_module()`` for the plugin's policies, or of
+  ``--embedding-module <name>`` (any submodule) for others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+from lerobot.datasets import LeRobotDataset
+from torch import Tensor
+
+from .fast_data import InMemoryWindows
+
+
+def _observation_keys(policy) -> list[str]:
+    features = policy.config.input_features or {}
+    return [key for key in features if key.startswith("observation.")]
+
+
+def sample_windows(dataset: LeRobotDataset, policy, samples: int, seed: int) -> dict:
+    """Raw (unnormalised) history windows of length n_obs_steps and (a_{t-1}, a_t) for random samples that
+    have a full history inside their episode."""
+    n_obs = max(1, int(getattr(policy.config, "n_obs_steps", 1) or 1))
+    fps = dataset.meta.fps
+    deltas = {key: [i / fps for i in range(1 - n_obs, 1)] for key in _observation_keys(policy)}
+    deltas["action"] = [-1 / fps, 0.0]
+    windows = InMemoryWindows(dataset, deltas)
+    frame_index = windows.columns["frame_index"].long()
+    eligible = torch.nonzero(frame_index >= n_obs).flatten()  # no padded frame, and a real a_{t-1}
+    generator = torch.Generator().manual_seed(seed)
+    chosen = eligible[torch.randperm(len(eligible), generator=generator)[:samples]]
+    return windows.batch(chosen)
+
+
+@torch.no_grad()
+def actions_after_history(policy, preprocessor, postprocessor, frames: list[dict]) -> Tensor:
+    """Reset the policy, feed it ``frames`` (each a batch of one frame per sample) in order, return the
+    unnormalised action after the last one."""
+    policy.reset()
+    action = None
+    for frame in frames:
+        action = policy.select_action(preprocessor(dict(frame)))
+    return postprocessor(action)
+
+
+def do_x(policy, preprocessor, postprocessor, windows: dict) -> tuple[Tensor, Tensor]:
+    """Actions for the real history and for the stationary history (current frame repeated)."""
+    keys = _observation_keys(policy)
+    n_obs = windows[keys[0]].shape[1]
+    real = [{key: windows[key][:, t] for key in keys} for t in range(n_obs)]
+    stationary = [{key: windows[key][:, -1] for key in keys} for _ in range(n_obs)]
+    return (
+        actions_after_history(policy, preprocessor, postprocessor, real),
+        actions_after_history(policy, preprocessor, postprocessor, stationary),
+    )
+
+
+def ridge_r2(features: Tensor, target: Tensor, seed: int, ridge: float = 1e-3) -> float:
+    """R^2 on a held-out 20% of a ridge regression (features standardised, bias included)."""
+    n = features.shape[0]
+    order = torch.randperm(n, generator=torch.Generator().manual_seed(seed))
+    train, test = order[: int(0.8 * n)], order[int(0.8 * n) :]
+    mean, std = features[train].mean(0), features[train].std(0) + 1e-6
+    x = torch.cat([(features - mean) / std, torch.ones(n, 1)], dim=1).double()
+    y = target.double()
+    a = x[train].T @ x[train] + ridge * len(train) * torch.eye(x.shape[1], dtype=torch.float64)
+    weights = torch.linalg.solve(a, x[train].T @ y[train])
+    residual = ((x[test] @ weights - y[test]) ** 2).sum()
+    total = ((y[test] - y[train].mean(0)) ** 2).sum()
+    return float(1 - residual / total)
+
+
+@torch.no_grad()
+def capture_embedding(policy, preprocessor, module, windows: dict) -> Tensor:
+    """Output of ``module`` when the policy acts after the real history of each sample."""
+    captured = []
+    handle = module.register_forward_hook(lambda m, i, o: captured.append(o[0] if isinstance(o, tuple) else o))
+    keys = _observation_keys(policy)
+    try:
+        policy.reset()
+        for t in range(windows[keys[0]].shape[1]):
+            captured.clear()
+            policy.select_action(preprocessor({key: windows[key][:, t] for key in keys}))
+    finally:
+        handle.remove()
+    return captured[-1].flatten(1).float()
+
+
+@torch.no_grad()
+def do_zeta_effect(policy, preprocessor, windows: dict, seed: int) -> float | None:
+    """PrimeNet only: |f(x, zeta') - f(x, zeta)| / |zeta' - zeta| with zeta' another sample's prime."""
+    model = getattr(policy, "model", None)
+    if policy.config.type != "primenet" or policy.config.zeta_source != "output":
+        return None
+    from .common.processor_history import add_key_input
+
+    keys = list(policy.config.observation_features)
+    batch = preprocessor({key: windows[key] for key in keys})
+    history, key = policy.split_batch(add_key_input(batch, keys, policy.config.key_frame_indices))
+    action, _, zeta = model(history, key)
+    permutation = torch.randperm(zeta.shape[0], generator=torch.Generator().manual_seed(seed))
+    swapped, _ = model.main(key if policy.config.main_input == "key" else history, zeta[permutation])
+    return float((swapped - action).norm(dim=-1).mean() / (zeta[permutation] - zeta).norm(dim=-1).mean())
+
+
+def run_diagnostics(policy, preprocessor, postprocessor, dataset: LeRobotDataset, samples: int = 2000,
+                    seed: int = 0, embedding_module: str | None = None, accel_index: int | None = None,
+                    speed_key: str | None = None) -> dict:
+    if hasattr(policy.config, "n_action_steps"):
+        policy.config.n_action_steps = 1
+    policy.eval()
+    windows = sample_windows(dataset, policy, samples, seed)
+    real, stationary = do_x(policy, preprocessor, postprocessor, windows)
+    action_std = windows["action"][:, -1].std(0) + 1e-8
+    report = {
+        "samples": int(real.shape[0]),
+        "dox_action_change": float(((real - stationary).abs() / action_std).mean()),
+        "dox_action_change_per_dim": ((real - stationary).abs() / action_std).mean(0).tolist(),
+    }
+    if accel_index is not None and speed_key is not None:
+        speed = windows[speed_key]
+        speed = speed[:, -1] if speed_key.startswith("observation.") else speed  # current frame of a window
+        speed = speed.reshape(len(speed), -1)[:, 0]
+        moving = (speed > 0) & (real[:, accel_index] > 0)
+        flips = moving & (stationary[:, accel_index] <= 0)
+        report["dox_flip_to_brake_fraction"] = float(flips.sum() / moving.sum().clamp(min=1))
+        report["dox_moving_accelerating_samples"] = int(moving.sum())
+    module = policy.get_submodule(embedding_module) if embedding_module else None
+    if module is None and hasattr(policy, "history_embedding_module"):
+        module = policy.history_embedding_module()
+    previous, current = windows["action"][:, 0], windows["action"][:, 1]
+    report["probe_r2_prev_action_from_current_action"] = ridge_r2(current, previous, seed)
+    if module is not None:
+        embedding = capture_embedding(policy, preprocessor, module, windows)
+        report["probe_r2_prev_action_from_embedding"] = ridge_r2(embedding, previous, seed)
+        report["probe_r2_prev_action_from_embedding_and_current_action"] = ridge_r2(
+            torch.cat([embedding, current], dim=1), previous, seed
+        )
+    zeta_effect = do_zeta_effect(policy, preprocessor, windows, seed)
+    if zeta_effect is not None:
+        report["dozeta_effect"] = zeta_effect
+    return report
+
+
+def load_checkpoint(path: str | Path):
+    """Policy + processors of any LeRobot checkpoint (plugin policies are registered by the import)."""
+    import lerobot_primenet  # noqa: F401
+    from lerobot.configs import PreTrainedConfig
+    from lerobot.policies import get_policy_class, make_pre_post_processors
+
+    config = PreTrainedConfig.from_pretrained(path)
+    config.device = "cpu"
+    policy = get_policy_class(config.type).from_pretrained(path, config=config)
+    preprocessor, postprocessor = make_pre_post_processors(
+        config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": "cpu"}}
+    )
+    return policy, preprocessor, postprocessor
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy-path", required=True)
+    parser.add_argument("--dataset-root", required=True, type=Path)
+    parser.add_argument("--repo-id", default="local/dataset")
+    parser.add_argument("--samples", type=int, default=2000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--embedding-module", default=None, help="submodule whose output is the history embedding")
+    parser.add_argument("--accel-index", type=int, default=None, help="action dimension of acceleration (driving)")
+    parser.add_argument("--speed-key", default=None, help="dataset column with the ego speed (driving)")
+    parser.add_argument("--out", type=Path, default=None, help="write the report as JSON here")
+    args = parser.parse_args(argv)
+    policy, preprocessor, postprocessor = load_checkpoint(args.policy_path)
+    dataset = LeRobotDataset(args.repo_id, root=args.dataset_root)
+    report = run_diagnostics(policy, preprocessor, postprocessor, dataset, args.samples, args.seed,
+                             args.embedding_module, args.accel_index, args.speed_key)
+    report = {"policy_path": str(args.policy_path), "policy_type": policy.config.type, **report}
+    text = json.dumps(report, indent=2)
+    if args.out:
+        args.out.write_text(text)
+    print(text)
+    return report
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""Copycat diagnostics give the expected answers on hand-made policies."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from primenet_test_utils import build_policy
+
+from lerobot_primenet.diagnostics import run_diagnostics
+from lerobot_primenet.modeling_baselines import BCPolicy
+
+
+class FrameDifferencePolicy(BCPolicy):
+    """Hand-made copycat: acts on x_t - x_{t-1}, a velocity-like feature that tracks the last action."""
+
+    def predict(self, history, key):
+        state = history["observation.state"]
+        return 5.0 * (state[:, -1, :3] - state[:, -2, :3]) + 0.0 * self.network(history)[0]
+
+
+def test_do_x_is_zero_for_a_current_frame_policy_and_high_for_a_copycat(state_dataset):
+    current_only, pre, post = build_policy(state_dataset, "bc", observation_input="key")
+    report = run_diagnostics(current_only, pre, post, state_dataset, samples=50)
+    assert report["dox_action_change"] == 0.0
+
+    copycat, pre, post = build_policy(state_dataset, "bc")
+    copycat.__class__ = FrameDifferencePolicy
+    report = run_diagnostics(copycat, pre, post, state_dataset, samples=50)
+    assert report["dox_action_change"] > 0.5
+    assert report["samples"] == 50
+
+
+def test_probe_reads_previous_action_information_from_the_embedding(state_dataset):
+    policy, pre, post = build_policy(state_dataset, "bc")
+    report = run_diagnostics(policy, pre, post, state_dataset, samples=80)
+    # Actions are a function of the (observed) state, so a_{t-1} is decodable from a history embedding.
+    assert report["probe_r2_prev_action_from_embedding"] > 0.5
+    assert -1.0 < report["probe_r2_prev_action_from_current_action"] <= 1.0
+
+
+def test_do_zeta_reports_how_much_the_main_module_follows_its_prime(state_dataset):
+    policy, pre, post = build_policy(state_dataset, "primenet")
+    with torch.no_grad():  # make f ignore zeta: zero the head's weights on the zeta inputs
+        policy.model.main.head.weight[:, -3:] = 0.0
+    assert run_diagnostics(policy, pre, post, state_dataset, samples=40)["dozeta_effect"] == pytest.approx(0.0)
+    with torch.no_grad():
+        policy.model.main.head.weight[:, -3:] = 10.0 * torch.eye(3)
+    assert run_diagnostics(policy, pre, post, state_dataset, samples=40)["dozeta_effect"] > 5.0
+
+
+def test_diagnostics_command_on_a_saved_checkpoint(state_dataset, tmp_path):
+    import json
+    from pathlib import Path
+
+    from lerobot_primenet.diagnostics import main
+
+    artifact = Path(__file__).parent / "artifacts" / "primenet_v0_1_0"
+    out = tmp_path / "report.json"
+    main(["--policy-path", str(artifact), "--dataset-root", str(state_dataset.root), "--repo-id", "test/tiny",
+          "--samples", "30", "--out", str(out)])
+    report = json.loads(out.read_text())
+    assert report["policy_type"] == "primenet" and report["samples"] == 30
+    assert {"dox_action_change", "dozeta_effect", "probe_r2_prev_action_from_embedding"} <= set(report)
