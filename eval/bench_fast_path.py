@@ -2,8 +2,9 @@
 
     python eval/bench_fast_path.py [--policy primenet] [--batch-size 64] [--num-workers 2]
 
-Each trainer runs twice, for ``--short`` and ``--long`` steps; the difference of the wall times cancels
-start-up (imports, dataset loading), so samples/s = (long - short) * batch / (t_long - t_short).
+Each trainer runs twice, for ``--short`` and a long number of steps (``--long`` for lerobot-train,
+``--fast-long`` for the fast path, which needs many more to rise above start-up noise); the difference of
+the wall times cancels start-up (imports, dataset loading): samples/s = (long - short) * batch / (t_long - t_short).
 Writes ``fast_path_speed.md/.json`` to ``--out`` (default ``eval/results``).
 """
 
@@ -32,7 +33,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--batch-size", type=int, default=64)
     parser.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
     parser.add_argument("--short", type=int, default=50)
-    parser.add_argument("--long", type=int, default=300)
+    parser.add_argument("--long", type=int, default=300, help="long run of lerobot-train")
+    parser.add_argument("--fast-long", type=int, default=5000, help="long run of the fast path (it is much faster)")
     parser.add_argument("--frames", type=int, default=5000)
     parser.add_argument("--out", type=Path, default=Path("eval/results"))
     args = parser.parse_args(argv)
@@ -52,10 +54,11 @@ def main(argv: list[str] | None = None) -> None:
     }
     rows = {}
     for name, cmd in trainers.items():
+        long = args.fast_long if name == "fast_train" else args.long
         times = {steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"])
-                 for steps in (args.short, args.long)}
-        seconds = times[args.long] - times[args.short]
-        rows[name] = {"wall_s": times, "samples_per_s": (args.long - args.short) * args.batch_size / seconds}
+                 for steps in (args.short, long)}
+        seconds = times[long] - times[args.short]
+        rows[name] = {"wall_s": times, "samples_per_s": (long - args.short) * args.batch_size / seconds}
     ratio = rows["fast_train"]["samples_per_s"] / rows["lerobot-train"]["samples_per_s"]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     command = "python eval/bench_fast_path.py " + " ".join(sys.argv[1:] if argv is None else argv)
