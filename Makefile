@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test demo clean-venv
+.PHONY: venv install test demo bench-small bench ablations clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -30,6 +30,16 @@ test: install
 
 demo: install
 	$(BIN)/python eval/demo.py
+
+# Benchmarks (need the shipped experts): sweeps of task x method x seed, results under eval/results/.
+bench-small: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_small.json
+
+bench: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_full.json
+
+ablations: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations.json
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,0 +1,64 @@
+"""Evaluate a checkpoint over many episodes with vectorised envs, through LeRobot's own ``eval_policy``.
+
+    python -m lerobot_primenet.bench.evaluate CHECKPOINT --task Hopper-v5 --pomdp positions_only --episodes 50
+
+No rendering (``max_episodes_rendered=0``), so this is the fast way to score a policy; ``lerobot-eval``
+gives the same numbers with videos.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import torch
+from lerobot.envs import make_env_pre_post_processors
+from lerobot.scripts.lerobot_eval import eval_policy
+
+from ..diagnostics import load_checkpoint
+from ..envs import MujocoPOMDPEnv
+
+
+def evaluate_checkpoint(checkpoint: str | Path, env_cfg: MujocoPOMDPEnv, n_episodes: int, batch_size: int,
+                        seed: int) -> dict:
+    policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
+    envs = env_cfg.create_envs(n_envs=min(batch_size, n_episodes), use_async_envs=False)
+    env = envs[env_cfg.type][0]
+    env_preprocessor, env_postprocessor = make_env_pre_post_processors(env_cfg=env_cfg, policy_cfg=policy.config)
+    start = time.perf_counter()
+    try:
+        with torch.no_grad():
+            info = eval_policy(env, policy, env_preprocessor, env_postprocessor, preprocessor, postprocessor,
+                               n_episodes=n_episodes, max_episodes_rendered=0, start_seed=seed)
+    finally:
+        env.close()
+    returns = [episode["sum_reward"] for episode in info["per_episode"]]
+    return {
+        "avg_return": float(info["aggregated"]["avg_sum_reward"]),
+        "pc_success": float(info["aggregated"]["pc_success"]),
+        "episode_returns": [float(r) for r in returns],
+        "n_episodes": len(returns),
+        "eval_s": time.perf_counter() - start,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("checkpoint")
+    parser.add_argument("--task", default="Hopper-v5")
+    parser.add_argument("--pomdp", default="noisy_velocity")
+    parser.add_argument("--episode-length", type=int, default=None)
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--batch-size", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=100_000)
+    args = parser.parse_args(argv)
+    env_cfg = MujocoPOMDPEnv(task=args.task, pomdp=args.pomdp, episode_length=args.episode_length, render_every=0)
+    result = evaluate_checkpoint(args.checkpoint, env_cfg, args.episodes, args.batch_size, args.seed)
+    print(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()

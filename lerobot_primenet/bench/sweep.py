@@ -1,0 +1,272 @@
+"""Sweeps of benchmark x method x seed: record data, train (fast path), evaluate, tabulate.
+
+    python -m lerobot_primenet.bench.sweep configs/bench_small.json            # run what is missing, then tabulate
+    python -m lerobot_primenet.bench.sweep configs/bench_small.json --print-commands   # one line per run
+    python -m lerobot_primenet.bench.sweep configs/bench_small.json --run BENCH METHOD SEED  # one run
+
+Every run is one independent command (``--run``), so a cluster scheduler (a SLURM array, Ray) can spread
+a sweep over machines; locally ``--jobs`` runs at most that many at once (default: the core count). A
+run writes ``config.json``, ``run.log``, its checkpoint and ``metrics.json`` under
+``<out>/runs/<benchmark>/<method>/seed<k>/``; a run whose ``metrics.json`` exists is never redone.
+Demonstration datasets are recorded once per benchmark under ``<out>/datasets/``. The table
+(``table.md`` / ``results.json``, mean ± std over seeds) and ``returns.png`` are written to ``<out>``.
+
+Config file (JSON): ``{"out": ..., "seeds": [...], "steps": ..., "batch_size": ..., "eval_episodes": ...,
+"benchmarks": [{"name", "task", "pomdp", "frames", "episode_length"?}], "methods": [{"name", "policy_type",
+"overrides"?}]}``. The same data, steps, batch size, seeds and evaluation episodes for every method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+
+@dataclass
+class Benchmark:
+    name: str
+    task: str = "Hopper-v5"
+    pomdp: str = "positions_only"
+    frames: int = 20_000  # demonstration transitions (paper: Hopper 20k, HalfCheetah / Ant 10k)
+    episode_length: int | None = None  # evaluation and recording time limit; None = the task's
+    demonstrator: str = "shipped"  # "shipped" expert, or "random" (smoke runs only)
+    dart_noise_std: float = 0.0
+
+
+@dataclass
+class Method:
+    name: str
+    policy_type: str
+    overrides: dict = field(default_factory=dict)  # extra --policy.<key>=<value> flags
+
+
+@dataclass
+class SweepConfig:
+    benchmarks: list[Benchmark]
+    methods: list[Method]
+    out: str = "eval/results/bench"
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    steps: int = 20_000
+    batch_size: int = 64
+    eval_episodes: int = 50
+    eval_batch_size: int = 10
+    jobs: int = 0  # parallel runs; 0 = the number of cores
+
+    @classmethod
+    def load(cls, path: str | Path) -> SweepConfig:
+        raw = json.loads(Path(path).read_text())
+        raw["benchmarks"] = [Benchmark(**b) for b in raw["benchmarks"]]
+        raw["methods"] = [Method(**m) for m in raw["methods"]]
+        return cls(**raw)
+
+    def benchmark(self, name: str) -> Benchmark:
+        return next(b for b in self.benchmarks if b.name == name)
+
+    def method(self, name: str) -> Method:
+        return next(m for m in self.methods if m.name == name)
+
+
+def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:
+    return Path(cfg.out) / "runs" / bench / method / f"seed{seed}"
+
+
+def dataset_root(cfg: SweepConfig, bench: Benchmark) -> Path:
+    return Path(cfg.out) / "datasets" / bench.name
+
+
+def prepare_dataset(cfg: SweepConfig, bench: Benchmark) -> Path:
+    """Record the benchmark's demonstrations once (written to a temporary folder, then moved)."""
+    from ..datasets import expert_actor, record_dataset
+    from ..envs import MujocoPOMDPEnv
+    from ..experts.expert import Expert
+
+    root = dataset_root(cfg, bench)
+    if root.exists():
+        return root
+    tmp = root.with_name(root.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.task))
+    env_cfg = MujocoPOMDPEnv(task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length)
+    record_dataset(env_cfg, actor, f"local/{bench.name}", tmp, bench.frames, seed=0,
+                   actor_name=bench.demonstrator, action_noise_std=bench.dart_noise_std)
+    tmp.rename(root)
+    return root
+
+
+def run_command(cfg_path: str | Path, bench: str, method: str, seed: int) -> list[str]:
+    return [sys.executable, "-m", "lerobot_primenet.bench.sweep", str(cfg_path), "--run", bench, method, str(seed)]
+
+
+def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
+    """Train one method on one benchmark with one seed (fast path), evaluate it, write metrics.json."""
+    from ..envs import MujocoPOMDPEnv
+    from .evaluate import evaluate_checkpoint
+
+    bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
+    out = run_dir(cfg, bench_name, method_name, seed)
+    if (out / "metrics.json").exists():
+        return json.loads((out / "metrics.json").read_text())
+    root = prepare_dataset(cfg, bench)
+    shutil.rmtree(out, ignore_errors=True)  # a run that did not finish left no metrics: start it over
+    out.mkdir(parents=True)
+    (out / "config.json").write_text(json.dumps({"benchmark": asdict(bench), "method": asdict(method),
+                                                 "seed": seed, "steps": cfg.steps, "batch_size": cfg.batch_size,
+                                                 "eval_episodes": cfg.eval_episodes}, indent=2))
+    train = [
+        sys.executable, "-m", "lerobot_primenet.fast_train", f"--policy.type={method.policy_type}",
+        "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/{bench.name}",
+        f"--dataset.root={root}", "--dataset.use_imagenet_stats=false", f"--steps={cfg.steps}",
+        f"--batch_size={cfg.batch_size}", f"--save_freq={cfg.steps}", f"--log_freq={max(1, cfg.steps // 20)}",
+        f"--seed={seed}", "--wandb.enable=false", f"--output_dir={out / 'train'}",
+        *[f"--policy.{key}={json.dumps(value) if not isinstance(value, str) else value}"
+          for key, value in method.overrides.items()],
+    ]
+    start = time.perf_counter()
+    with open(out / "run.log", "w") as log:
+        subprocess.run(train, check=True, stdout=log, stderr=subprocess.STDOUT,
+                       env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"})
+    train_s = time.perf_counter() - start
+    env_cfg = MujocoPOMDPEnv(task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length, render_every=0)
+    evaluation = evaluate_checkpoint(out / "train/checkpoints/last/pretrained_model", env_cfg,
+                                     cfg.eval_episodes, cfg.eval_batch_size, seed=100_000 + 1000 * seed)
+    metrics = {"benchmark": bench_name, "method": method_name, "seed": seed, "train_s": train_s, **evaluation}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+def expert_return(task: str) -> float | None:
+    from ..experts.expert import list_shipped
+
+    shipped = list_shipped()
+    if task not in shipped:
+        return None
+    return json.loads(shipped[task].with_suffix(".json").read_text()).get("eval_return_mean")
+
+
+def aggregate(cfg: SweepConfig) -> dict:
+    """Mean ± std over seeds per benchmark and method; writes table.md, results.json, returns.png."""
+    table: dict = {}
+    for bench in cfg.benchmarks:
+        reference = expert_return(bench.task) if bench.demonstrator == "shipped" else None
+        for method in cfg.methods:
+            runs = [run_dir(cfg, bench.name, method.name, s) / "metrics.json" for s in cfg.seeds]
+            metrics = [json.loads(p.read_text()) for p in runs if p.exists()]
+            if not metrics:
+                continue
+            returns = np.array([m["avg_return"] for m in metrics])
+            entry = {
+                "seeds": len(metrics),
+                "return_mean": float(returns.mean()),
+                "return_std": float(returns.std()),
+                "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
+                "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+            }
+            if reference:
+                entry["normalized_mean"] = float(returns.mean() / reference)
+                entry["normalized_std"] = float(returns.std() / reference)
+            table.setdefault(bench.name, {})[method.name] = entry
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps({"config": asdict(cfg), "results": table}, indent=2))
+    (out / "table.md").write_text(render_table(cfg, table))
+    plot(table, out / "returns.png")
+    return table
+
+
+def render_table(cfg: SweepConfig, table: dict) -> str:
+    benches = [b for b in cfg.benchmarks if b.name in table]
+    header = "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |"
+    lines = [
+        f"Returns, mean ± std over seeds {cfg.seeds} ({cfg.eval_episodes} eval episodes each; "
+        f"{cfg.steps} steps, batch {cfg.batch_size}; normalised by the expert's return)",
+        "",
+        header,
+        "|---|" + "---|---|---|" * len(benches),
+    ]
+    for method in cfg.methods:
+        cells = []
+        for bench in benches:
+            e = table[bench.name].get(method.name)
+            if e is None:
+                cells.append("– | – | –")
+                continue
+            norm = f"{e['normalized_mean']:.2f} ± {e['normalized_std']:.2f}" if "normalized_mean" in e else "–"
+            cells.append(f"{e['return_mean']:.0f} ± {e['return_std']:.0f} | {norm} | {e['train_s_mean']:.0f}")
+        lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
+    demonstrators = {b.name: b.demonstrator for b in benches}
+    return "\n".join(lines) + f"\n\nDemonstrators: {demonstrators}.\n"
+
+
+def plot(table: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not table:
+        return
+    fig, axes = plt.subplots(1, len(table), figsize=(4.5 * len(table), 3.5), squeeze=False)
+    for ax, (bench, methods) in zip(axes[0], table.items(), strict=True):
+        names = list(methods)
+        ax.bar(names, [methods[n]["return_mean"] for n in names], yerr=[methods[n]["return_std"] for n in names],
+               capsize=3, color="tab:blue")
+        ax.set_title(bench)
+        ax.set_ylabel("return")
+        ax.tick_params(axis="x", rotation=60)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
+    cfg = SweepConfig.load(cfg_path)
+    for bench in cfg.benchmarks:
+        prepare_dataset(cfg, bench)
+    todo = [(b.name, m.name, s) for b in cfg.benchmarks for m in cfg.methods for s in cfg.seeds
+            if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists()]
+    workers = jobs or cfg.jobs or os.cpu_count() or 1
+    with tqdm(total=len(todo), desc=f"sweep ({workers} parallel)", unit="run") as progress:
+        def launch(run):
+            subprocess.run(run_command(cfg_path, *run), check=True, capture_output=True)
+            progress.update()
+
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(launch, todo))
+    return aggregate(cfg)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config")
+    parser.add_argument("--run", nargs=3, metavar=("BENCHMARK", "METHOD", "SEED"), help="run a single run")
+    parser.add_argument("--print-commands", action="store_true", help="print one command per missing run")
+    parser.add_argument("--jobs", type=int, default=None)
+    args = parser.parse_args(argv)
+    cfg = SweepConfig.load(args.config)
+    if args.run:
+        bench, method, seed = args.run
+        print(json.dumps(run_one(cfg, bench, method, int(seed))))
+    elif args.print_commands:
+        for b in cfg.benchmarks:
+            for m in cfg.methods:
+                for s in cfg.seeds:
+                    if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists():
+                        print(" ".join(run_command(args.config, b.name, m.name, s)))
+    else:
+        sweep(args.config, args.jobs)
+        print((Path(cfg.out) / "table.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

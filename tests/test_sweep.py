@@ -1,0 +1,40 @@
+"""A tiny sweep (2 methods x 1 seed) runs end to end, tabulates, plots, and skips finished runs."""
+
+from __future__ import annotations
+
+import json
+
+
+def test_sweep_runs_tabulates_and_resumes(tmp_path):
+    from lerobot_primenet.bench.sweep import SweepConfig, run_command, sweep
+
+    config = {
+        "out": str(tmp_path / "bench"),
+        "seeds": [0],
+        "steps": 5,
+        "batch_size": 16,
+        "eval_episodes": 2,
+        "eval_batch_size": 2,
+        "benchmarks": [{"name": "hopper_po", "task": "Hopper-v5", "pomdp": "positions_only", "frames": 120,
+                        "episode_length": 15, "demonstrator": "random"}],
+        "methods": [{"name": "bc", "policy_type": "bc"},
+                    {"name": "primenet_middle", "policy_type": "primenet", "overrides": {"fusion": "middle"}}],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(config))
+    table = sweep(path, jobs=2)
+    assert set(table["hopper_po"]) == {"bc", "primenet_middle"}
+    assert table["hopper_po"]["bc"]["seeds"] == 1
+    out = tmp_path / "bench"
+    assert (out / "table.md").exists() and (out / "returns.png").exists()
+    assert "| primenet_middle |" in (out / "table.md").read_text()
+    run = out / "runs/hopper_po/primenet_middle/seed0"
+    assert json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["fusion"] == "middle"
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["n_episodes"] == 2 and len(metrics["episode_returns"]) == 2
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
+    sweep(path, jobs=2)  # nothing left to do: finished runs are not redone
+    assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
+    cfg = SweepConfig.load(path)
+    assert run_command(path, "hopper_po", "bc", 0)[-4:] == ["--run", "hopper_po", "bc", "0"]
+    assert cfg.method("bc").policy_type == "bc"
