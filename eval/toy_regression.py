@@ -18,7 +18,6 @@ full-batch Adam, lr 1e-3.
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
@@ -29,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
+
+from lerobot_primenet.common.cli import dataclass_parser
 
 ZETAS = {"0": lambda x: torch.zeros_like(x), "x^4": lambda x: x**4, "x^5": lambda x: x**5}
 REGIONS = {"iid": (0.0, 1.0), "ood": (1.0, 2.0)}
@@ -151,14 +152,7 @@ def plot(result: dict, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    defaults = ToyArgs()
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name, value in asdict(defaults).items():
-        if isinstance(value, tuple):
-            parser.add_argument("--" + name.replace("_", "-"), type=int, nargs="+", default=list(value))
-        else:
-            parser.add_argument("--" + name.replace("_", "-"), type=type(value), default=value)
-    ns = vars(parser.parse_args(argv))
+    ns = vars(dataclass_parser(ToyArgs, __doc__).parse_args(argv))
     ns["snapshot_epochs"] = tuple(e for e in ns["snapshot_epochs"] if e <= ns["epochs"]) or (ns["epochs"],)
     args = ToyArgs(**ns)
     torch.set_num_threads(1)

@@ -19,7 +19,6 @@ saved with its processors under ``<output-dir>/pretrained_model`` for ``lerobot-
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from collections.abc import Callable
@@ -31,6 +30,7 @@ import torch
 from lerobot.datasets import LeRobotDataset
 from lerobot.envs.utils import preprocess_observation
 
+from .common.cli import parse_dataclass
 from .datasets.recording import RECORDING_INFO
 from .envs import make_mujoco_pomdp_env
 from .training import open_training_dataset, train_policy
@@ -138,17 +138,7 @@ def collect(policy, preprocessor, postprocessor, env, expert, writer, budget: in
 
 
 def parse_args(argv: list[str] | None = None) -> DAggerArgs:
-    defaults = DAggerArgs()
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name, value in asdict(defaults).items():
-        flag = "--" + name.replace("_", "-")
-        if isinstance(value, dict):
-            parser.add_argument(flag, type=json.loads, default={}, help="JSON dict")
-        elif value is None:
-            parser.add_argument(flag, type=int, default=None)
-        else:
-            parser.add_argument(flag, type=type(value), default=value, required=name in ("dataset_root", "output_dir"))
-    return DAggerArgs(**vars(parser.parse_args(argv)))
+    return parse_dataclass(DAggerArgs, __doc__, argv, required=("dataset_root", "output_dir"))
 
 
 if __name__ == "__main__":

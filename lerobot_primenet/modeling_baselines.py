@@ -47,6 +47,11 @@ class _BaselinePolicy(HistoryPolicyMixin, PreTrainedPolicy):
     def build(self) -> None:
         raise NotImplementedError
 
+    def forward(self, batch, reduction: str = "mean"):
+        """Plain BC loss on ``predict``; methods with extra terms override this."""
+        loss = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))
+        return reduce_loss(loss, reduction), {"bc_loss": loss.mean().item()}
+
     def history_embedding_module(self):
         """The layer whose output is the history embedding (for the copycat diagnostics' probe)."""
         return self.network.trunk[-1]
@@ -79,10 +84,6 @@ class BCPolicy(_BaselinePolicy):
 
     def predict(self, history, key):
         return self.network(history if self.config.observation_input == "history" else key)[0]
-
-    def forward(self, batch, reduction: str = "mean"):
-        loss = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))
-        return reduce_loss(loss, reduction), {"bc_loss": loss.mean().item()}
 
 
 class AverageEnsemblePolicy(_BaselinePolicy):
@@ -139,10 +140,6 @@ class HistoryDropoutPolicy(_BaselinePolicy):
 
     def predict(self, history, key):
         return self.network(self.drop_history(history))[0]
-
-    def forward(self, batch, reduction: str = "mean"):
-        loss = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))
-        return reduce_loss(loss, reduction), {"bc_loss": loss.mean().item()}
 
 
 class KeyFramePolicy(_BaselinePolicy):

@@ -13,7 +13,6 @@ exported as ``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import time
@@ -27,6 +26,7 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
+from ..common.cli import parse_dataclass
 from .expert import export_sb3_actor
 
 SHIPPED = Path(__file__).parent / "shipped"
@@ -190,17 +190,7 @@ def train(args: ExpertArgs) -> Path:
 
 
 def parse_args(argv: list[str] | None = None) -> ExpertArgs:
-    defaults = ExpertArgs()
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name, value in asdict(defaults).items():
-        flag = "--" + name.replace("_", "-")
-        if isinstance(value, dict):
-            parser.add_argument(flag, type=json.loads, default={}, help="JSON dict of algorithm kwargs")
-        elif isinstance(value, bool):
-            parser.add_argument(flag, action="store_true")
-        else:
-            parser.add_argument(flag, type=type(value), default=value)
-    return ExpertArgs(**vars(parser.parse_args(argv)))
+    return parse_dataclass(ExpertArgs, __doc__, argv)
 
 
 if __name__ == "__main__":
