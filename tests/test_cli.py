@@ -105,16 +105,27 @@ def test_plugin_is_imported_from_where_it_was_installed(tmp_path):
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
 
 
-BASELINES = ["bc", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"]
+POLICY_TYPES = ["primenet", "bc", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"]
 
 
-@pytest.mark.parametrize("policy_type", BASELINES)
-def test_every_baseline_trains_and_evaluates_through_the_cli(tmp_path, policy_type):
-    make_dataset(tmp_path / "dataset", n_episodes=2, episode_length=20)
+@pytest.fixture(scope="module")
+def hopper_pomdp_dataset(tmp_path_factory):
+    """Demonstrations recorded in the Hopper noisy-velocity POMDP env type (random demonstrator)."""
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.envs import MujocoPOMDPEnv
+
+    root = tmp_path_factory.mktemp("pomdp") / "dataset"
+    record_dataset(MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity", episode_length=20), None,
+                   "test/tiny", root, 60, seed=0)
+    return root
+
+
+@pytest.mark.parametrize("policy_type", POLICY_TYPES)
+def test_every_method_trains_and_evaluates_on_a_hopper_pomdp_dataset_through_the_cli(tmp_path, hopper_pomdp_dataset, policy_type):
     short_env = ["--env.type=mujoco_pomdp", "--env.task=Hopper-v5", "--env.episode_length=10", "--env.render_every=0"]
     run(
         [str(BIN / "lerobot-train"), f"--policy.type={policy_type}", "--policy.device=cpu",
-         "--policy.push_to_hub=false", "--dataset.repo_id=test/tiny", f"--dataset.root={tmp_path / 'dataset'}",
+         "--policy.push_to_hub=false", "--dataset.repo_id=test/tiny", f"--dataset.root={hopper_pomdp_dataset}",
          "--dataset.use_imagenet_stats=false", "--steps=2", "--batch_size=8", "--save_freq=2", "--env_eval_freq=0",
          "--num_workers=0", "--wandb.enable=false", f"--output_dir={tmp_path / 'train'}"],
         cwd=tmp_path,
