@@ -23,7 +23,9 @@ BIN = Path(sys.executable).parent
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--task", default="Hopper-v5")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--batch-size", type=int, default=10, help="lerobot-eval --eval.batch_size")
@@ -37,11 +39,24 @@ def main(argv: list[str] | None = None) -> None:
     work = Path(tempfile.mkdtemp())
     record_dataset(MujocoPOMDPEnv(task=args.task), None, "local/render", work / "dataset", 1000, seed=0)
     subprocess.run(
-        [str(BIN / "lerobot-train"), "--policy.type=primenet", "--policy.device=cpu", "--policy.push_to_hub=false",
-         "--dataset.repo_id=local/render", f"--dataset.root={work / 'dataset'}", "--dataset.use_imagenet_stats=false",
-         "--steps=50", "--batch_size=32", "--save_freq=50", "--env_eval_freq=0", "--num_workers=0",
-         "--wandb.enable=false", f"--output_dir={work / 'train'}"],
-        check=True, capture_output=True,
+        [
+            str(BIN / "lerobot-train"),
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--dataset.repo_id=local/render",
+            f"--dataset.root={work / 'dataset'}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=50",
+            "--batch_size=32",
+            "--save_freq=50",
+            "--env_eval_freq=0",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={work / 'train'}",
+        ],
+        check=True,
+        capture_output=True,
     )
     checkpoint = work / "train/checkpoints/last/pretrained_model"
     rows = []
@@ -49,22 +64,48 @@ def main(argv: list[str] | None = None) -> None:
         out = work / f"eval_{every}"
         start = time.time()
         subprocess.run(
-            [str(BIN / "lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu",
-             "--env.type=mujoco_pomdp", f"--env.task={args.task}", f"--env.render_every={every}",
-             f"--eval.n_episodes={args.episodes}", f"--eval.batch_size={args.batch_size}", "--seed=0",
-             f"--output_dir={out}"],
-            check=True, capture_output=True,
+            [
+                str(BIN / "lerobot-eval"),
+                f"--policy.path={checkpoint}",
+                "--policy.device=cpu",
+                "--env.type=mujoco_pomdp",
+                f"--env.task={args.task}",
+                f"--env.render_every={every}",
+                f"--eval.n_episodes={args.episodes}",
+                f"--eval.batch_size={args.batch_size}",
+                "--seed=0",
+                f"--output_dir={out}",
+            ],
+            check=True,
+            capture_output=True,
         )
         wall = time.time() - start
         overall = json.loads((out / "eval_info.json").read_text())["overall"]
-        rows.append({"render_every": every, "wall_s": round(wall, 1), "eval_s": round(overall["eval_s"], 1),
-                     "avg_sum_reward": overall["avg_sum_reward"], "n_episodes": overall["n_episodes"]})
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    meta = {"command": "python eval/bench_eval_render.py " + " ".join(sys.argv[1:] if argv is None else argv), "commit": commit,
-            "date": time.strftime("%Y-%m-%d"), "task": args.task}
+        rows.append(
+            {
+                "render_every": every,
+                "wall_s": round(wall, 1),
+                "eval_s": round(overall["eval_s"], 1),
+                "avg_sum_reward": overall["avg_sum_reward"],
+                "n_episodes": overall["n_episodes"],
+            }
+        )
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    meta = {
+        "command": "python eval/bench_eval_render.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "commit": commit,
+        "date": time.strftime("%Y-%m-%d"),
+        "task": args.task,
+    }
     label = {0: "no rendering", 1: "every frame"}
-    lines = [f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",
-             "", "| rendering | wall time (s) | eval_s (s) | avg return |", "|---|---|---|---|"]
+    lines = [
+        f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",
+        "",
+        "| rendering | wall time (s) | eval_s (s) | avg return |",
+        "|---|---|---|---|",
+    ]
     for r in rows:
         name = label.get(r["render_every"], f"every {r['render_every']}th frame")
         lines.append(f"| {name} | {r['wall_s']} | {r['eval_s']} | {r['avg_sum_reward']:.1f} |")

@@ -28,13 +28,17 @@ def timed(cmd: list[str]) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--policy", default="primenet")
     parser.add_argument("--batch-size", type=int, default=64)
     parser.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
     parser.add_argument("--short", type=int, default=50)
     parser.add_argument("--long", type=int, default=300, help="long run of lerobot-train")
-    parser.add_argument("--fast-long", type=int, default=5000, help="long run of the fast path (it is much faster)")
+    parser.add_argument(
+        "--fast-long", type=int, default=5000, help="long run of the fast path (it is much faster)"
+    )
     parser.add_argument("--frames", type=int, default=5000)
     parser.add_argument("--out", type=Path, default=Path("eval/results"))
     args = parser.parse_args(argv)
@@ -43,42 +47,76 @@ def main(argv: list[str] | None = None) -> None:
     from lerobot_primenet.envs import MujocoPOMDPEnv
 
     work = Path(tempfile.mkdtemp())
-    record_dataset(MujocoPOMDPEnv(task="Hopper-v5"), None, "local/fast", work / "dataset", args.frames, seed=0)
-    common = [f"--policy.type={args.policy}", "--policy.device=cpu", "--policy.push_to_hub=false",
-              "--dataset.repo_id=local/fast", f"--dataset.root={work / 'dataset'}",
-              "--dataset.use_imagenet_stats=false", f"--batch_size={args.batch_size}", "--save_checkpoint=false",
-              "--log_freq=1000", "--wandb.enable=false", "--seed=0"]
+    record_dataset(
+        MujocoPOMDPEnv(task="Hopper-v5"), None, "local/fast", work / "dataset", args.frames, seed=0
+    )
+    common = [
+        f"--policy.type={args.policy}",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--dataset.repo_id=local/fast",
+        f"--dataset.root={work / 'dataset'}",
+        "--dataset.use_imagenet_stats=false",
+        f"--batch_size={args.batch_size}",
+        "--save_checkpoint=false",
+        "--log_freq=1000",
+        "--wandb.enable=false",
+        "--seed=0",
+    ]
     trainers = {
-        "lerobot-train": [str(BIN / "lerobot-train"), *common, f"--num_workers={args.num_workers}", "--env_eval_freq=0"],
+        "lerobot-train": [
+            str(BIN / "lerobot-train"),
+            *common,
+            f"--num_workers={args.num_workers}",
+            "--env_eval_freq=0",
+        ],
         "fast_train": [sys.executable, "-m", "lerobot_primenet.fast_train", *common],
     }
     rows = {}
     for name, cmd in trainers.items():
         long = args.fast_long if name == "fast_train" else args.long
-        times = {steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"])
-                 for steps in (args.short, long)}
+        times = {
+            steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"])
+            for steps in (args.short, long)
+        }
         seconds = times[long] - times[args.short]
         rows[name] = {"wall_s": times, "samples_per_s": (long - args.short) * args.batch_size / seconds}
     ratio = rows["fast_train"]["samples_per_s"] / rows["lerobot-train"]["samples_per_s"]
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     command = "python eval/bench_fast_path.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    table = "\n".join([
-        f"Training throughput, {args.policy} on {args.frames} Hopper frames, batch {args.batch_size} "
-        f"(lerobot-train with {args.num_workers} loader workers), one run",
-        "",
-        "| trainer | samples/s |",
-        "|---|---|",
-        *[f"| {name} | {row['samples_per_s']:.0f} |" for name, row in rows.items()],
-        "",
-        f"fast path / lerobot-train = **{ratio:.1f}x**",
-        "",
-        f"`{command}` at commit {commit}, {time.strftime('%Y-%m-%d')}",
-    ]) + "\n"
+    table = (
+        "\n".join(
+            [
+                f"Training throughput, {args.policy} on {args.frames} Hopper frames, batch {args.batch_size} "
+                f"(lerobot-train with {args.num_workers} loader workers), one run",
+                "",
+                "| trainer | samples/s |",
+                "|---|---|",
+                *[f"| {name} | {row['samples_per_s']:.0f} |" for name, row in rows.items()],
+                "",
+                f"fast path / lerobot-train = **{ratio:.1f}x**",
+                "",
+                f"`{command}` at commit {commit}, {time.strftime('%Y-%m-%d')}",
+            ]
+        )
+        + "\n"
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fast_path_speed.md").write_text(table)
-    (args.out / "fast_path_speed.json").write_text(json.dumps(
-        {"command": command, "commit": commit, "date": time.strftime("%Y-%m-%d"), "ratio": ratio, "rows": rows},
-        indent=2))
+    (args.out / "fast_path_speed.json").write_text(
+        json.dumps(
+            {
+                "command": command,
+                "commit": commit,
+                "date": time.strftime("%Y-%m-%d"),
+                "ratio": ratio,
+                "rows": rows,
+            },
+            indent=2,
+        )
+    )
     print(table)
 
 

@@ -34,7 +34,9 @@ def build(policy_type: str, dataset, overrides: dict):
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument(
         "--methods",
         nargs="+",
@@ -71,7 +73,11 @@ def main(argv: list[str] | None = None) -> dict:
         data = LeRobotDataset("local/speed", root=root, delta_timestamps=deltas)
         generator = torch.Generator().manual_seed(0)
         batches = [
-            preprocessor(default_collate([data[int(i)] for i in torch.randint(len(data), (args.batch_size,), generator=generator)]))
+            preprocessor(
+                default_collate(
+                    [data[int(i)] for i in torch.randint(len(data), (args.batch_size,), generator=generator)]
+                )
+            )
             for _ in range(8)
         ]
         runs[method] = {"policy": policy, "optimizer": optimizer, "batches": batches, "seconds": 0.0}
@@ -103,7 +109,9 @@ def main(argv: list[str] | None = None) -> dict:
         }
         for m, r in runs.items()
     }
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     meta = {
         "command": "python eval/bench_train_speed.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "commit": commit,

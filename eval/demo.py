@@ -28,9 +28,13 @@ def run(cmd: list[str]) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--task", default="Hopper-v5")
-    parser.add_argument("--pomdp", default="noisy_velocity", choices=["noisy_velocity", "positions_only", "full"])
+    parser.add_argument(
+        "--pomdp", default="noisy_velocity", choices=["noisy_velocity", "positions_only", "full"]
+    )
     parser.add_argument("--frames", type=int, default=2000, help="demonstration transitions to record")
     parser.add_argument("--steps", type=int, default=300, help="lerobot-train optimisation steps")
     parser.add_argument("--episodes", type=int, default=4, help="lerobot-eval episodes")

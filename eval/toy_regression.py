@@ -57,7 +57,9 @@ class ToyArgs:
 
 
 def make_mlp(hidden: int) -> nn.Module:
-    return nn.Sequential(nn.Linear(2, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+    return nn.Sequential(
+        nn.Linear(2, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1)
+    )
 
 
 def inputs(x: torch.Tensor, zeta: str) -> torch.Tensor:
@@ -99,7 +101,10 @@ def run(args: ToyArgs) -> dict:
         per_seed = [run_one(args, zeta, seed, grid) for seed in range(args.seeds)]
         keys = per_seed[0][0].keys()
         results[zeta] = {
-            k: {"mean": float(np.mean([r[k] for r, _ in per_seed])), "std": float(np.std([r[k] for r, _ in per_seed]))}
+            k: {
+                "mean": float(np.mean([r[k] for r, _ in per_seed])),
+                "std": float(np.std([r[k] for r, _ in per_seed])),
+            }
             for k in keys
         }
         curves[zeta] = per_seed[0][1]
@@ -160,7 +165,9 @@ def main(argv: list[str] | None = None) -> dict:
     result = run(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     meta = {
         "command": "python eval/toy_regression.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "commit": commit,

@@ -77,7 +77,9 @@ class PrimeNetConfig(HistoryBCConfig):
         check_choice("zeta_source", self.zeta_source, ZETA_CHOICES)
         check_choice("training_mode", self.training_mode, TRAINING_MODE_CHOICES)
         if self.zeta_source == "early_feature" and len(self.hidden_dims) < 2:
-            raise ValueError("`zeta_source='early_feature'` needs at least two hidden layers in `hidden_dims`.")
+            raise ValueError(
+                "`zeta_source='early_feature'` needs at least two hidden layers in `hidden_dims`."
+            )
         if self.priming_loss_weight < 0:
             raise ValueError(f"`priming_loss_weight` must be >= 0, got {self.priming_loss_weight}.")
         if self.two_stage_priming_steps < 0:

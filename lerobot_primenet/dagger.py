@@ -85,21 +85,44 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     task_string = f"{args.task} ({args.pomdp})"
     log = {"args": asdict(args), "initial_frames": initial_frames, "rounds": []}
     optimizer, episode_seed = None, 100_000 + args.seed * 1000
-    per_round = [args.query_budget // args.rounds + (r < args.query_budget % args.rounds) for r in range(args.rounds)]
+    per_round = [
+        args.query_budget // args.rounds + (r < args.query_budget % args.rounds) for r in range(args.rounds)
+    ]
     for round_index, budget in enumerate(per_round):
         data = open_training_dataset(args.repo_id, root, config)
-        optimizer = train_policy(policy, preprocessor, data, args.steps_per_round, args.batch_size,
-                                 seed=args.seed + round_index, optimizer=optimizer)
+        optimizer = train_policy(
+            policy,
+            preprocessor,
+            data,
+            args.steps_per_round,
+            args.batch_size,
+            seed=args.seed + round_index,
+            optimizer=optimizer,
+        )
         writer = LeRobotDataset.resume(args.repo_id, root=root)
-        queries, returns, episode_seed = collect(policy, preprocessor, postprocessor, env, expert, writer,
-                                                 budget, task_string, episode_seed)
+        queries, returns, episode_seed = collect(
+            policy, preprocessor, postprocessor, env, expert, writer, budget, task_string, episode_seed
+        )
         writer.finalize()
-        log["rounds"].append({"round": round_index, "queries": queries, "learner_returns": returns,
-                              "dataset_frames": LeRobotDataset(args.repo_id, root=root).num_frames})
+        log["rounds"].append(
+            {
+                "round": round_index,
+                "queries": queries,
+                "learner_returns": returns,
+                "dataset_frames": LeRobotDataset(args.repo_id, root=root).num_frames,
+            }
+        )
         print(json.dumps(log["rounds"][-1]))
     data = open_training_dataset(args.repo_id, root, config)
-    train_policy(policy, preprocessor, data, args.steps_per_round, args.batch_size,
-                 seed=args.seed + args.rounds, optimizer=optimizer)
+    train_policy(
+        policy,
+        preprocessor,
+        data,
+        args.steps_per_round,
+        args.batch_size,
+        seed=args.seed + args.rounds,
+        optimizer=optimizer,
+    )
     checkpoint = out / "pretrained_model"
     policy.save_pretrained(checkpoint)
     preprocessor.save_pretrained(checkpoint)
@@ -115,7 +138,9 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
 
 
 @torch.no_grad()
-def collect(policy, preprocessor, postprocessor, env, expert, writer, budget: int, task: str, episode_seed: int):
+def collect(
+    policy, preprocessor, postprocessor, env, expert, writer, budget: int, task: str, episode_seed: int
+):
     """Roll out the learner for ``budget`` steps; label each visited state with the expert."""
     queries, returns = 0, []
     while queries < budget:

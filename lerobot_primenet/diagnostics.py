@@ -27,7 +27,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import torch
 from lerobot.datasets import LeRobotDataset
 from torch import Tensor
@@ -97,7 +96,9 @@ def ridge_r2(features: Tensor, target: Tensor, seed: int, ridge: float = 1e-3) -
 def capture_embedding(policy, preprocessor, module, windows: dict) -> Tensor:
     """Output of ``module`` when the policy acts after the real history of each sample."""
     captured = []
-    handle = module.register_forward_hook(lambda m, i, o: captured.append(o[0] if isinstance(o, tuple) else o))
+    handle = module.register_forward_hook(
+        lambda m, i, o: captured.append(o[0] if isinstance(o, tuple) else o)
+    )
     keys = _observation_keys(policy)
     try:
         policy.reset()
@@ -126,9 +127,17 @@ def do_zeta_effect(policy, preprocessor, windows: dict, seed: int) -> float | No
     return float((swapped - action).norm(dim=-1).mean() / (zeta[permutation] - zeta).norm(dim=-1).mean())
 
 
-def run_diagnostics(policy, preprocessor, postprocessor, dataset: LeRobotDataset, samples: int = 2000,
-                    seed: int = 0, embedding_module: str | None = None, accel_index: int | None = None,
-                    speed_key: str | None = None) -> dict:
+def run_diagnostics(
+    policy,
+    preprocessor,
+    postprocessor,
+    dataset: LeRobotDataset,
+    samples: int = 2000,
+    seed: int = 0,
+    embedding_module: str | None = None,
+    accel_index: int | None = None,
+    speed_key: str | None = None,
+) -> dict:
     if hasattr(policy.config, "n_action_steps"):
         policy.config.n_action_steps = 1
     policy.eval()
@@ -167,9 +176,10 @@ def run_diagnostics(policy, preprocessor, postprocessor, dataset: LeRobotDataset
 
 def load_checkpoint(path: str | Path):
     """Policy + processors of any LeRobot checkpoint (plugin policies are registered by the import)."""
-    import lerobot_primenet  # noqa: F401
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies import get_policy_class, make_pre_post_processors
+
+    import lerobot_primenet  # noqa: F401
 
     config = PreTrainedConfig.from_pretrained(path)
     config.device = "cpu"
@@ -181,21 +191,36 @@ def load_checkpoint(path: str | Path):
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--policy-path", required=True)
     parser.add_argument("--dataset-root", required=True, type=Path)
     parser.add_argument("--repo-id", default="local/dataset")
     parser.add_argument("--samples", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--embedding-module", default=None, help="submodule whose output is the history embedding")
-    parser.add_argument("--accel-index", type=int, default=None, help="action dimension of acceleration (driving)")
+    parser.add_argument(
+        "--embedding-module", default=None, help="submodule whose output is the history embedding"
+    )
+    parser.add_argument(
+        "--accel-index", type=int, default=None, help="action dimension of acceleration (driving)"
+    )
     parser.add_argument("--speed-key", default=None, help="dataset column with the ego speed (driving)")
     parser.add_argument("--out", type=Path, default=None, help="write the report as JSON here")
     args = parser.parse_args(argv)
     policy, preprocessor, postprocessor = load_checkpoint(args.policy_path)
     dataset = LeRobotDataset(args.repo_id, root=args.dataset_root)
-    report = run_diagnostics(policy, preprocessor, postprocessor, dataset, args.samples, args.seed,
-                             args.embedding_module, args.accel_index, args.speed_key)
+    report = run_diagnostics(
+        policy,
+        preprocessor,
+        postprocessor,
+        dataset,
+        args.samples,
+        args.seed,
+        args.embedding_module,
+        args.accel_index,
+        args.speed_key,
+    )
     report = {"policy_path": str(args.policy_path), "policy_type": policy.config.type, **report}
     text = json.dumps(report, indent=2)
     if args.out:

@@ -51,7 +51,9 @@ class InMemoryWindows:
                 self.columns[key] = images
             else:
                 values = torch.as_tensor(np.asarray(hf[key]))
-                self.columns[key] = values.unsqueeze(-1) if values.ndim == 1 and key not in INDEX_KEYS else values
+                self.columns[key] = (
+                    values.unsqueeze(-1) if values.ndim == 1 and key not in INDEX_KEYS else values
+                )
         self.image_keys = [k for k, f in meta.features.items() if f["dtype"] == "image"]
         episodes = self.columns["episode_index"].long()
         starts = torch.as_tensor(np.asarray(meta.episodes["dataset_from_index"]), dtype=torch.long)

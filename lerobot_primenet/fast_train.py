@@ -63,7 +63,12 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
             if scheduler is not None:
                 scheduler.step()
             if step % cfg.log_freq == 0 or step == cfg.steps:
-                row = {"step": step, "loss": loss.item(), **(info or {}), "time_s": time.perf_counter() - start}
+                row = {
+                    "step": step,
+                    "loss": loss.item(),
+                    **(info or {}),
+                    "time_s": time.perf_counter() - start,
+                }
                 if writer is None:
                     writer = csv.DictWriter(log_file, fieldnames=list(row))
                     writer.writeheader()
@@ -71,11 +76,18 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
                 progress.set_postfix(loss=f"{loss.item():.4f}")
             if cfg.save_checkpoint and (step % cfg.save_freq == 0 or step == cfg.steps):
                 checkpoint_dir = get_step_checkpoint_dir(cfg.output_dir, cfg.steps, step)
-                save_checkpoint(checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor)
+                save_checkpoint(
+                    checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor
+                )
                 update_last_checkpoint(checkpoint_dir)
     seconds = time.perf_counter() - start
-    return {"steps": cfg.steps, "seconds": seconds, "samples_per_s": cfg.steps * cfg.batch_size / seconds,
-            "final_loss": loss.item(), **(info or {})}
+    return {
+        "steps": cfg.steps,
+        "seconds": seconds,
+        "samples_per_s": cfg.steps * cfg.batch_size / seconds,
+        "final_loss": loss.item(),
+        **(info or {}),
+    }
 
 
 @parser.wrap()

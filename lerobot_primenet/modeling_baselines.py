@@ -60,7 +60,9 @@ class _BaselinePolicy(HistoryPolicyMixin, PreTrainedPolicy):
         return PolicyNetwork(n_frames=self.config.n_obs_steps, **self.config.backbone_kwargs(), **kwargs)
 
     def key_network(self, **kwargs) -> PolicyNetwork:
-        return PolicyNetwork(n_frames=len(self.config.key_frame_indices), **self.config.backbone_kwargs(), **kwargs)
+        return PolicyNetwork(
+            n_frames=len(self.config.key_frame_indices), **self.config.backbone_kwargs(), **kwargs
+        )
 
     def previous_and_current_actions(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         """(a_{t-1}, a_t) from an action window (B, 2, A)."""
@@ -80,7 +82,9 @@ class BCPolicy(_BaselinePolicy):
     name = "bc"
 
     def build(self) -> None:
-        self.network = self.history_network() if self.config.observation_input == "history" else self.key_network()
+        self.network = (
+            self.history_network() if self.config.observation_input == "history" else self.key_network()
+        )
 
     def predict(self, history, key):
         return self.network(history if self.config.observation_input == "history" else key)[0]
@@ -202,7 +206,9 @@ class FCAPolicy(_BaselinePolicy):
     def build(self) -> None:
         cfg = self.config
         self.network = self.history_network()
-        self.adversary = make_mlp(cfg.hidden_dims[-1] + cfg.action_dim, tuple(cfg.adversary_hidden_dims), cfg.action_dim)
+        self.adversary = make_mlp(
+            cfg.hidden_dims[-1] + cfg.action_dim, tuple(cfg.adversary_hidden_dims), cfg.action_dim
+        )
 
     def predict(self, history, key):
         return self.network(history)[0]

@@ -22,13 +22,19 @@ def open_training_dataset(repo_id: str, root: str | Path, policy_config) -> LeRo
     return LeRobotDataset(repo_id, root=root, delta_timestamps=resolve_delta_timestamps(policy_config, meta))
 
 
-def train_policy(policy, preprocessor, dataset: LeRobotDataset, steps: int, batch_size: int, seed: int, optimizer=None):
+def train_policy(
+    policy, preprocessor, dataset: LeRobotDataset, steps: int, batch_size: int, seed: int, optimizer=None
+):
     """Run ``steps`` optimisation steps on shuffled batches of ``dataset``; returns the optimizer."""
     if optimizer is None:
         optimizer = policy.config.get_optimizer_preset().build(policy.get_optim_params())
     generator = torch.Generator().manual_seed(seed)
     loader = torch.utils.data.DataLoader(
-        dataset, batch_size=batch_size, shuffle=True, drop_last=len(dataset) >= batch_size, generator=generator
+        dataset,
+        batch_size=batch_size,
+        shuffle=True,
+        drop_last=len(dataset) >= batch_size,
+        generator=generator,
     )
     batches = itertools.chain.from_iterable(itertools.repeat(loader))
     policy.train()

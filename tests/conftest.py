@@ -45,7 +45,9 @@ def make_dataset(
             "shape": image_shape,
             "names": ["height", "width", "channels"],
         }
-    dataset = LeRobotDataset.create(repo_id="test/tiny", fps=fps, features=features, root=root, use_videos=False)
+    dataset = LeRobotDataset.create(
+        repo_id="test/tiny", fps=fps, features=features, root=root, use_videos=False
+    )
     rng = np.random.default_rng(seed)
     for _ in range(n_episodes):
         phase = rng.uniform(0, 6.28, obs_dim)

@@ -8,8 +8,9 @@ from torch.utils.data import default_collate
 
 def build_policy(dataset, policy_type: str = "primenet", **config_kwargs):
     """make_policy + make_pre_post_processors exactly as lerobot-train calls them."""
-    import lerobot_primenet  # noqa: F401  (registers the plugin's types in this process)
     from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
+
+    import lerobot_primenet  # noqa: F401  (registers the plugin's types in this process)
 
     config = make_policy_config(policy_type, device="cpu", push_to_hub=False, **config_kwargs)
     policy = make_policy(config, ds_meta=dataset.meta)

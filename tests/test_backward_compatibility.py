@@ -12,9 +12,10 @@ ARTIFACT = Path(__file__).parent / "artifacts" / "primenet_v0_1_0"
 
 
 def test_v0_1_0_checkpoint_loads_and_reproduces_its_outputs():
-    import lerobot_primenet  # noqa: F401
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies import get_policy_class, make_pre_post_processors
+
+    import lerobot_primenet  # noqa: F401
 
     config = PreTrainedConfig.from_pretrained(ARTIFACT)
     assert config.type == "primenet" and config.n_obs_steps == 3
@@ -24,6 +25,9 @@ def test_v0_1_0_checkpoint_loads_and_reproduces_its_outputs():
     policy.eval()
     policy.reset()
     actions = torch.cat(
-        [postprocessor(policy.select_action(preprocessor({"observation.state": x}))) for x in expected["observation.state"]]
+        [
+            postprocessor(policy.select_action(preprocessor({"observation.state": x})))
+            for x in expected["observation.state"]
+        ]
     )
     torch.testing.assert_close(actions, expected["action"], rtol=0, atol=1e-6)

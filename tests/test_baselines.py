@@ -7,7 +7,6 @@ import torch
 from primenet_test_utils import build_policy, history_dataset, train_steps, training_batch
 
 
-
 @pytest.fixture()
 def make(state_dataset):
     def _make(policy_type, **options):
@@ -29,7 +28,9 @@ def test_keyframe_upweights_exactly_the_largest_apm_errors(make):
     assert torch.all(weights[[i for i in range(80) if i not in top]] == 1.0)
     # The loss really uses these weights: re-weighting changes the gradient of the BC part.
     loss_weighted, info = policy.forward(batch)
-    expected = (weights * policy.bc_loss(policy.predict(*policy.split_batch(batch)), batch["action"][:, -1])).mean()
+    expected = (
+        weights * policy.bc_loss(policy.predict(*policy.split_batch(batch)), batch["action"][:, -1])
+    ).mean()
     torch.testing.assert_close(loss_weighted, expected + policy.apm_error(batch).mean())
 
 

@@ -21,7 +21,9 @@ TIMEOUT = 300
 def run(cmd: list[str], cwd: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "PYTHONPATH": ""}
     result = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT)
-    assert result.returncode == 0, f"{' '.join(cmd)} failed:\n{result.stdout[-3000:]}\n{result.stderr[-6000:]}"
+    assert result.returncode == 0, (
+        f"{' '.join(cmd)} failed:\n{result.stdout[-3000:]}\n{result.stderr[-6000:]}"
+    )
     return result
 
 
@@ -70,9 +72,13 @@ def test_lerobot_train_discovers_primenet_and_evaluates_during_training(trained)
     expected = {"config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"}
     assert expected <= {p.name for p in checkpoint.iterdir()}
     assert json.loads((checkpoint / "config.json").read_text())["type"] == "primenet"
-    steps = [s["registry_name"] for s in json.loads((checkpoint / "policy_preprocessor.json").read_text())["steps"]]
-    assert steps.index("primenet_observation_check") < steps.index("normalizer_processor") < steps.index(
-        "primenet_key_input"
+    steps = [
+        s["registry_name"] for s in json.loads((checkpoint / "policy_preprocessor.json").read_text())["steps"]
+    ]
+    assert (
+        steps.index("primenet_observation_check")
+        < steps.index("normalizer_processor")
+        < steps.index("primenet_key_input")
     )
     log = result.stdout + result.stderr
     assert "avg_sum_reward" in log and "'n_episodes': 2" in log  # the in-training evaluation ran
@@ -99,7 +105,9 @@ def test_lerobot_eval_runs_the_checkpoint(trained):
 
 def test_plugin_is_imported_from_where_it_was_installed(tmp_path):
     """Under `make test` the package is installed with a plain (non-editable) `pip install .`."""
-    result = run([sys.executable, "-c", "import lerobot_primenet; print(lerobot_primenet.__file__)"], cwd=tmp_path)
+    result = run(
+        [sys.executable, "-c", "import lerobot_primenet; print(lerobot_primenet.__file__)"], cwd=tmp_path
+    )
     location = Path(result.stdout.strip())
     if os.environ.get("PRIMENET_EXPECT_INSTALLED") == "1":
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
@@ -115,26 +123,58 @@ def hopper_pomdp_dataset(tmp_path_factory):
     from lerobot_primenet.envs import MujocoPOMDPEnv
 
     root = tmp_path_factory.mktemp("pomdp") / "dataset"
-    record_dataset(MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity", episode_length=20), None,
-                   "test/tiny", root, 60, seed=0)
+    record_dataset(
+        MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity", episode_length=20),
+        None,
+        "test/tiny",
+        root,
+        60,
+        seed=0,
+    )
     return root
 
 
 @pytest.mark.parametrize("policy_type", POLICY_TYPES)
-def test_every_method_trains_and_evaluates_on_a_hopper_pomdp_dataset_through_the_cli(tmp_path, hopper_pomdp_dataset, policy_type):
-    short_env = ["--env.type=mujoco_pomdp", "--env.task=Hopper-v5", "--env.episode_length=10", "--env.render_every=0"]
+def test_every_method_trains_and_evaluates_on_a_hopper_pomdp_dataset_through_the_cli(
+    tmp_path, hopper_pomdp_dataset, policy_type
+):
+    short_env = [
+        "--env.type=mujoco_pomdp",
+        "--env.task=Hopper-v5",
+        "--env.episode_length=10",
+        "--env.render_every=0",
+    ]
     run(
-        [str(BIN / "lerobot-train"), f"--policy.type={policy_type}", "--policy.device=cpu",
-         "--policy.push_to_hub=false", "--dataset.repo_id=test/tiny", f"--dataset.root={hopper_pomdp_dataset}",
-         "--dataset.use_imagenet_stats=false", "--steps=2", "--batch_size=8", "--save_freq=2", "--env_eval_freq=0",
-         "--num_workers=0", "--wandb.enable=false", f"--output_dir={tmp_path / 'train'}"],
+        [
+            str(BIN / "lerobot-train"),
+            f"--policy.type={policy_type}",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--dataset.repo_id=test/tiny",
+            f"--dataset.root={hopper_pomdp_dataset}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=2",
+            "--batch_size=8",
+            "--save_freq=2",
+            "--env_eval_freq=0",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'train'}",
+        ],
         cwd=tmp_path,
     )
     checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
     assert json.loads((checkpoint / "config.json").read_text())["type"] == policy_type
     run(
-        [str(BIN / "lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu", *short_env,
-         "--eval.n_episodes=1", "--eval.batch_size=1", f"--output_dir={tmp_path / 'eval'}"],
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            *short_env,
+            "--eval.n_episodes=1",
+            "--eval.batch_size=1",
+            f"--output_dir={tmp_path / 'eval'}",
+        ],
         cwd=tmp_path,
     )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1

@@ -33,9 +33,16 @@ def test_dagger_aggregates_one_frame_per_expert_query(tmp_path):
     initial = record_dataset(env_cfg, None, "local/demos", tmp_path / "demos", 60, seed=0)
     expert = CountingExpert()
     args = DAggerArgs(
-        dataset_root=str(tmp_path / "demos"), repo_id="local/demos", output_dir=str(tmp_path / "dagger"),
-        task="Hopper-v5", pomdp="positions_only", episode_length=20, rounds=3, query_budget=50,
-        steps_per_round=3, batch_size=16,
+        dataset_root=str(tmp_path / "demos"),
+        repo_id="local/demos",
+        output_dir=str(tmp_path / "dagger"),
+        task="Hopper-v5",
+        pomdp="positions_only",
+        episode_length=20,
+        rounds=3,
+        query_budget=50,
+        steps_per_round=3,
+        batch_size=16,
     )
     log = run_dagger(args, expert=expert)
     assert expert.queries == log["total_queries"] == 50
@@ -46,6 +53,9 @@ def test_dagger_aggregates_one_frame_per_expert_query(tmp_path):
     assert LeRobotDataset("local/demos", root=tmp_path / "demos").num_frames == 60  # input untouched
     policy = BCPolicy.from_pretrained(tmp_path / "dagger/pretrained_model")
     assert policy.config.input_features["observation.state"].shape == (5,)
-    assert json.loads((tmp_path / "dagger/dataset/meta/primenet_recording.json").read_text())["dagger_queries"] == 50
+    assert (
+        json.loads((tmp_path / "dagger/dataset/meta/primenet_recording.json").read_text())["dagger_queries"]
+        == 50
+    )
     with pytest.raises(FileExistsError):
         run_dagger(args, expert=expert)

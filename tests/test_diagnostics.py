@@ -42,7 +42,9 @@ def test_do_zeta_reports_how_much_the_main_module_follows_its_prime(state_datase
     policy, pre, post = build_policy(state_dataset, "primenet")
     with torch.no_grad():  # make f ignore zeta: zero the head's weights on the zeta inputs
         policy.model.main.head.weight[:, -3:] = 0.0
-    assert run_diagnostics(policy, pre, post, state_dataset, samples=40)["dozeta_effect"] == pytest.approx(0.0)
+    assert run_diagnostics(policy, pre, post, state_dataset, samples=40)["dozeta_effect"] == pytest.approx(
+        0.0
+    )
     with torch.no_grad():
         policy.model.main.head.weight[:, -3:] = 10.0 * torch.eye(3)
     assert run_diagnostics(policy, pre, post, state_dataset, samples=40)["dozeta_effect"] > 5.0
@@ -56,8 +58,20 @@ def test_diagnostics_command_on_a_saved_checkpoint(state_dataset, tmp_path):
 
     artifact = Path(__file__).parent / "artifacts" / "primenet_v0_1_0"
     out = tmp_path / "report.json"
-    main(["--policy-path", str(artifact), "--dataset-root", str(state_dataset.root), "--repo-id", "test/tiny",
-          "--samples", "30", "--out", str(out)])
+    main(
+        [
+            "--policy-path",
+            str(artifact),
+            "--dataset-root",
+            str(state_dataset.root),
+            "--repo-id",
+            "test/tiny",
+            "--samples",
+            "30",
+            "--out",
+            str(out),
+        ]
+    )
     report = json.loads(out.read_text())
     assert report["policy_type"] == "primenet" and report["samples"] == 30
     assert {"dox_action_change", "dozeta_effect", "probe_r2_prev_action_from_embedding"} <= set(report)

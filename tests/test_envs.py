@@ -20,7 +20,9 @@ def test_velocity_indices_are_derived_from_the_qpos_qvel_layout(task, first, cou
 
 
 def test_noisy_velocity_adds_noise_of_the_configured_std_to_velocities_only():
-    env = make_mujoco_pomdp_env("HalfCheetah-v5", pomdp="noisy_velocity", velocity_noise_std=0.2, render_mode=None)
+    env = make_mujoco_pomdp_env(
+        "HalfCheetah-v5", pomdp="noisy_velocity", velocity_noise_std=0.2, render_mode=None
+    )
     obs, info = env.reset(seed=0)
     diffs = []
     for _ in range(300):

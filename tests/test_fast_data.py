@@ -25,7 +25,9 @@ def test_fast_windows_equal_lerobot_dataset_windows(state_dataset, image_dataset
 
     source = state_dataset if kind == "state" else image_dataset
     fps = source.fps
-    deltas = {key: [-2 / fps, -1 / fps, 0.0] for key in source.meta.features if key.startswith("observation.")}
+    deltas = {
+        key: [-2 / fps, -1 / fps, 0.0] for key in source.meta.features if key.startswith("observation.")
+    }
     deltas["action"] = [-1 / fps, 0.0, 1 / fps, 2 / fps]  # also pads past the episode end
     reference = LeRobotDataset(source.repo_id, root=source.root, delta_timestamps=deltas)
     fast = InMemoryWindows(LeRobotDataset(source.repo_id, root=source.root), deltas)
@@ -60,10 +62,26 @@ def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path):
     env = {**os.environ, "HF_HUB_OFFLINE": "1"}
     common = ["--dataset.repo_id=test/tiny", f"--dataset.root={tmp_path / 'dataset'}"]
     subprocess.run(
-        [sys.executable, "-m", "lerobot_primenet.fast_train", "--policy.type=fca", "--policy.device=cpu",
-         "--policy.push_to_hub=false", *common, "--dataset.use_imagenet_stats=false", "--steps=6",
-         "--batch_size=8", "--save_freq=3", "--log_freq=3", "--wandb.enable=false", f"--output_dir={tmp_path / 'run'}"],
-        check=True, env=env, cwd=tmp_path, capture_output=True,
+        [
+            sys.executable,
+            "-m",
+            "lerobot_primenet.fast_train",
+            "--policy.type=fca",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            *common,
+            "--dataset.use_imagenet_stats=false",
+            "--steps=6",
+            "--batch_size=8",
+            "--save_freq=3",
+            "--log_freq=3",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'run'}",
+        ],
+        check=True,
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
     )
     log = (tmp_path / "run/train_log.csv").read_text().splitlines()
     assert log[0].startswith("step,loss") and len(log) == 3
@@ -72,9 +90,21 @@ def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path):
     assert (tmp_path / "run/checkpoints/000003/training_state").is_dir()  # resumable like lerobot-train's
     bin_dir = Path(sys.executable).parent
     subprocess.run(
-        [str(bin_dir / "lerobot-eval"), f"--policy.path={checkpoint}", "--policy.device=cpu",
-         "--env.type=mujoco_pomdp", "--env.task=Hopper-v5", "--env.episode_length=5", "--env.render_every=0",
-         "--eval.n_episodes=1", "--eval.batch_size=1", f"--output_dir={tmp_path / 'eval'}"],
-        check=True, env=env, cwd=tmp_path, capture_output=True,
+        [
+            str(bin_dir / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            "--env.type=mujoco_pomdp",
+            "--env.task=Hopper-v5",
+            "--env.episode_length=5",
+            "--env.render_every=0",
+            "--eval.n_episodes=1",
+            "--eval.batch_size=1",
+            f"--output_dir={tmp_path / 'eval'}",
+        ],
+        check=True,
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
     )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1

@@ -42,10 +42,21 @@ def run(cmd, cwd, extra_env=None, check=True):
 
 def train_command(work: Path, *extra: str) -> list[str]:
     return [
-        str(BIN / "lerobot-train"), "--policy.type=primenet", "--policy.device=cpu",
-        "--dataset.repo_id=test/tiny", f"--dataset.root={work / 'dataset'}", "--dataset.use_imagenet_stats=false",
-        *ENV, "--steps=3", "--batch_size=8", "--save_freq=3", "--env_eval_freq=0", "--num_workers=0",
-        "--wandb.enable=false", f"--output_dir={work / 'train'}", *extra,
+        str(BIN / "lerobot-train"),
+        "--policy.type=primenet",
+        "--policy.device=cpu",
+        "--dataset.repo_id=test/tiny",
+        f"--dataset.root={work / 'dataset'}",
+        "--dataset.use_imagenet_stats=false",
+        *ENV,
+        "--steps=3",
+        "--batch_size=8",
+        "--save_freq=3",
+        "--env_eval_freq=0",
+        "--num_workers=0",
+        "--wandb.enable=false",
+        f"--output_dir={work / 'train'}",
+        *extra,
     ]
 
 
@@ -54,8 +65,11 @@ def pushed(tmp_path_factory):
     work = tmp_path_factory.mktemp("hub")
     make_dataset(work / "dataset", n_episodes=2, episode_length=20)
     hub = work / "hub"
-    run(train_command(work, "--policy.push_to_hub=true", f"--policy.repo_id={REPO}"), cwd=work,
-        extra_env={"PYTHONPATH": str(STUB), "LOCAL_HUB_DIR": str(hub)})
+    run(
+        train_command(work, "--policy.push_to_hub=true", f"--policy.repo_id={REPO}"),
+        cwd=work,
+        extra_env={"PYTHONPATH": str(STUB), "LOCAL_HUB_DIR": str(hub)},
+    )
     return work, hub / REPO
 
 
@@ -73,9 +87,19 @@ def test_policy_loads_back_by_repo_id_from_the_hub_cache(pushed, tmp_path):
     work, repo = pushed
     cache = tmp_path / "hf_cache"
     local_hub.populate_cache(repo, REPO, cache)
-    run([str(BIN / "lerobot-eval"), f"--policy.path={REPO}", "--policy.device=cpu", *ENV,
-         "--eval.n_episodes=1", "--eval.batch_size=1", f"--output_dir={tmp_path / 'eval'}"],
-        cwd=tmp_path, extra_env={"HF_HUB_CACHE": str(cache)})
+    run(
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={REPO}",
+            "--policy.device=cpu",
+            *ENV,
+            "--eval.n_episodes=1",
+            "--eval.batch_size=1",
+            f"--output_dir={tmp_path / 'eval'}",
+        ],
+        cwd=tmp_path,
+        extra_env={"HF_HUB_CACHE": str(cache)},
+    )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1
 
 

@@ -45,7 +45,9 @@ def test_method_trains_saves_reloads_and_acts(state_dataset, tmp_path, policy_ty
     window = first["observation.state"][:, None].expand(1, policy.config.n_obs_steps, -1)
     from lerobot_primenet.common.processor_history import add_key_input
 
-    inputs = add_key_input({"observation.state": window}, ["observation.state"], policy.config.key_frame_indices)
+    inputs = add_key_input(
+        {"observation.state": window}, ["observation.state"], policy.config.key_frame_indices
+    )
     with torch.no_grad():
         expected = policy.predict(*policy.split_batch(inputs))
     torch.testing.assert_close(a_policy, expected)

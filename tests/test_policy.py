@@ -24,7 +24,9 @@ OPTIONS = [
 ]
 
 
-@pytest.mark.parametrize("options", OPTIONS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) or "default")
+@pytest.mark.parametrize(
+    "options", OPTIONS, ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) or "default"
+)
 def test_every_option_trains_one_step(state_dataset, options):
     policy, preprocessor, _ = build_policy(state_dataset, **options)
     data = history_dataset(state_dataset, policy.config.n_obs_steps)
@@ -92,7 +94,9 @@ def test_stop_gradient_stops_main_loss_reaching_priming_module(state_dataset, ze
 
 
 def test_two_stage_training_switches_after_priming_steps(state_dataset):
-    policy, preprocessor, _ = build_policy(state_dataset, training_mode="two_stage", two_stage_priming_steps=2)
+    policy, preprocessor, _ = build_policy(
+        state_dataset, training_mode="two_stage", two_stage_priming_steps=2
+    )
     batch = training_batch(history_dataset(state_dataset, 2), range(16), preprocessor)
     main_before = [p.detach().clone() for p in policy.model.main.parameters()]
     train_steps(policy, batch, steps=2)  # stage 1: only g moves
@@ -100,8 +104,12 @@ def test_two_stage_training_switches_after_priming_steps(state_dataset):
     assert not policy.in_priming_stage()
     priming_before = [p.detach().clone() for p in policy.model.priming.parameters()]
     train_steps(policy, batch, steps=2)  # stage 2: g frozen, f moves
-    assert all(torch.equal(b, p) for b, p in zip(priming_before, policy.model.priming.parameters(), strict=True))
-    assert any(not torch.equal(b, p) for b, p in zip(main_before, policy.model.main.parameters(), strict=True))
+    assert all(
+        torch.equal(b, p) for b, p in zip(priming_before, policy.model.priming.parameters(), strict=True)
+    )
+    assert any(
+        not torch.equal(b, p) for b, p in zip(main_before, policy.model.main.parameters(), strict=True)
+    )
 
 
 def test_save_load_round_trip_gives_identical_actions(state_dataset, tmp_path):
@@ -136,7 +144,11 @@ def test_processors_round_trip_with_registered_step(state_dataset, tmp_path):
     preprocessor.save_pretrained(tmp_path)
     saved = json.loads((tmp_path / "policy_preprocessor.json").read_text())
     step = next(s for s in saved["steps"] if s.get("registry_name") == "primenet_key_input")
-    assert step["config"] == {"n_obs_steps": 2, "key_frame_indices": [1], "feature_shapes": {"observation.state": [11]}}
+    assert step["config"] == {
+        "n_obs_steps": 2,
+        "key_frame_indices": [1],
+        "feature_shapes": {"observation.state": [11]},
+    }
     postprocessor.save_pretrained(tmp_path)
     pre2, _ = make_pre_post_processors(policy.config, pretrained_path=str(tmp_path))
     batch = history_dataset(state_dataset, 2)[5]
@@ -163,7 +175,8 @@ def test_history_of_one_with_history_based_key_input_is_rejected():
 
 
 @pytest.mark.parametrize(
-    "field,value", [("fusion", "sideways"), ("key_input", "first_frame"), ("loss", "huber"), ("zeta_source", "x")]
+    "field,value",
+    [("fusion", "sideways"), ("key_input", "first_frame"), ("loss", "huber"), ("zeta_source", "x")],
 )
 def test_unknown_option_value_is_rejected(field, value):
     from lerobot_primenet import PrimeNetConfig

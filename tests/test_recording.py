@@ -46,7 +46,9 @@ def test_dart_noise_changes_executed_actions_not_labels(tmp_path):
 
     clean = record_dataset(env_cfg, constant, "local/c", tmp_path / "clean", 30, seed=1, actor_name="const")
     noisy = record_dataset(env_cfg, constant, "local/n", tmp_path / "noisy", 30, seed=1, action_noise_std=0.5)
-    assert all(np.allclose(clean[i]["action"], 0.2) and np.allclose(noisy[i]["action"], 0.2) for i in range(30))
+    assert all(
+        np.allclose(clean[i]["action"], 0.2) and np.allclose(noisy[i]["action"], 0.2) for i in range(30)
+    )
     assert not np.allclose(clean[29]["observation.state"], noisy[29]["observation.state"])
 
 

@@ -15,10 +15,20 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
         "batch_size": 16,
         "eval_episodes": 2,
         "eval_batch_size": 2,
-        "benchmarks": [{"name": "hopper_po", "task": "Hopper-v5", "pomdp": "positions_only", "frames": 120,
-                        "episode_length": 15, "demonstrator": "random"}],
-        "methods": [{"name": "bc", "policy_type": "bc"},
-                    {"name": "primenet_middle", "policy_type": "primenet", "overrides": {"fusion": "middle"}}],
+        "benchmarks": [
+            {
+                "name": "hopper_po",
+                "task": "Hopper-v5",
+                "pomdp": "positions_only",
+                "frames": 120,
+                "episode_length": 15,
+                "demonstrator": "random",
+            }
+        ],
+        "methods": [
+            {"name": "bc", "policy_type": "bc"},
+            {"name": "primenet_middle", "policy_type": "primenet", "overrides": {"fusion": "middle"}},
+        ],
     }
     path = tmp_path / "sweep.json"
     path.write_text(json.dumps(config))
@@ -29,7 +39,10 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert (out / "table.md").exists() and (out / "returns.png").exists()
     assert "| primenet_middle |" in (out / "table.md").read_text()
     run = out / "runs/hopper_po/primenet_middle/seed0"
-    assert json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["fusion"] == "middle"
+    assert (
+        json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["fusion"]
+        == "middle"
+    )
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["n_episodes"] == 2 and len(metrics["episode_returns"]) == 2
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}

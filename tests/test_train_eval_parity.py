@@ -33,7 +33,11 @@ def capture_model_inputs(policy):
 
 @pytest.mark.parametrize(
     "options",
-    [{}, {"n_obs_steps": 4, "key_input": "last_k_frames", "key_frames": 2}, {"n_obs_steps": 3, "main_input": "key"}],
+    [
+        {},
+        {"n_obs_steps": 4, "key_input": "last_k_frames", "key_frames": 2},
+        {"n_obs_steps": 3, "main_input": "key"},
+    ],
     ids=["default", "T4-k2", "T3-key-both"],
 )
 def test_select_action_sees_the_training_windows(recorded, options):
@@ -49,14 +53,18 @@ def test_select_action_sees_the_training_windows(recorded, options):
     policy.reset()
     eval_actions = []
     for index in range(start, stop):
-        frame = {"observation.state": recorded[index]["observation.state"]}  # one unbatched frame, as from the env
+        frame = {
+            "observation.state": recorded[index]["observation.state"]
+        }  # one unbatched frame, as from the env
         eval_actions.append(policy.select_action(preprocessor(frame)))
     assert len(calls) == stop - start
 
     batch = training_batch(data, range(start, stop), preprocessor)
     assert bool(batch["observation.state_is_pad"][0, :-1].all()) or policy.config.n_obs_steps == 1
     for t, (history, key) in enumerate(calls):
-        torch.testing.assert_close(history["observation.state"][0], batch["observation.state"][t], rtol=0, atol=0)
+        torch.testing.assert_close(
+            history["observation.state"][0], batch["observation.state"][t], rtol=0, atol=0
+        )
         torch.testing.assert_close(
             key["observation.state"][0], batch["key_input.observation.state"][t], rtol=0, atol=0
         )

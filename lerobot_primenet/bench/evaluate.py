@@ -21,17 +21,29 @@ from ..diagnostics import load_checkpoint
 from ..envs import MujocoPOMDPEnv
 
 
-def evaluate_checkpoint(checkpoint: str | Path, env_cfg: MujocoPOMDPEnv, n_episodes: int, batch_size: int,
-                        seed: int) -> dict:
+def evaluate_checkpoint(
+    checkpoint: str | Path, env_cfg: MujocoPOMDPEnv, n_episodes: int, batch_size: int, seed: int
+) -> dict:
     policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
     envs = env_cfg.create_envs(n_envs=min(batch_size, n_episodes), use_async_envs=False)
     env = envs[env_cfg.type][0]
-    env_preprocessor, env_postprocessor = make_env_pre_post_processors(env_cfg=env_cfg, policy_cfg=policy.config)
+    env_preprocessor, env_postprocessor = make_env_pre_post_processors(
+        env_cfg=env_cfg, policy_cfg=policy.config
+    )
     start = time.perf_counter()
     try:
         with torch.no_grad():
-            info = eval_policy(env, policy, env_preprocessor, env_postprocessor, preprocessor, postprocessor,
-                               n_episodes=n_episodes, max_episodes_rendered=0, start_seed=seed)
+            info = eval_policy(
+                env,
+                policy,
+                env_preprocessor,
+                env_postprocessor,
+                preprocessor,
+                postprocessor,
+                n_episodes=n_episodes,
+                max_episodes_rendered=0,
+                start_seed=seed,
+            )
     finally:
         env.close()
     returns = [episode["sum_reward"] for episode in info["per_episode"]]
@@ -45,7 +57,9 @@ def evaluate_checkpoint(checkpoint: str | Path, env_cfg: MujocoPOMDPEnv, n_episo
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("checkpoint")
     parser.add_argument("--task", default="Hopper-v5")
     parser.add_argument("--pomdp", default="noisy_velocity")
@@ -54,7 +68,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--batch-size", type=int, default=10)
     parser.add_argument("--seed", type=int, default=100_000)
     args = parser.parse_args(argv)
-    env_cfg = MujocoPOMDPEnv(task=args.task, pomdp=args.pomdp, episode_length=args.episode_length, render_every=0)
+    env_cfg = MujocoPOMDPEnv(
+        task=args.task, pomdp=args.pomdp, episode_length=args.episode_length, render_every=0
+    )
     result = evaluate_checkpoint(args.checkpoint, env_cfg, args.episodes, args.batch_size, args.seed)
     print(json.dumps(result, indent=2))
     return result

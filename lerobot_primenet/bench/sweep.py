@@ -98,14 +98,31 @@ def prepare_dataset(cfg: SweepConfig, bench: Benchmark) -> Path:
     shutil.rmtree(tmp, ignore_errors=True)
     actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.task))
     env_cfg = MujocoPOMDPEnv(task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length)
-    record_dataset(env_cfg, actor, f"local/{bench.name}", tmp, bench.frames, seed=0,
-                   actor_name=bench.demonstrator, action_noise_std=bench.dart_noise_std)
+    record_dataset(
+        env_cfg,
+        actor,
+        f"local/{bench.name}",
+        tmp,
+        bench.frames,
+        seed=0,
+        actor_name=bench.demonstrator,
+        action_noise_std=bench.dart_noise_std,
+    )
     tmp.rename(root)
     return root
 
 
 def run_command(cfg_path: str | Path, bench: str, method: str, seed: int) -> list[str]:
-    return [sys.executable, "-m", "lerobot_primenet.bench.sweep", str(cfg_path), "--run", bench, method, str(seed)]
+    return [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.bench.sweep",
+        str(cfg_path),
+        "--run",
+        bench,
+        method,
+        str(seed),
+    ]
 
 
 def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
@@ -120,26 +137,61 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     root = prepare_dataset(cfg, bench)
     shutil.rmtree(out, ignore_errors=True)  # a run that did not finish left no metrics: start it over
     out.mkdir(parents=True)
-    (out / "config.json").write_text(json.dumps({"benchmark": asdict(bench), "method": asdict(method),
-                                                 "seed": seed, "steps": cfg.steps, "batch_size": cfg.batch_size,
-                                                 "eval_episodes": cfg.eval_episodes}, indent=2))
+    (out / "config.json").write_text(
+        json.dumps(
+            {
+                "benchmark": asdict(bench),
+                "method": asdict(method),
+                "seed": seed,
+                "steps": cfg.steps,
+                "batch_size": cfg.batch_size,
+                "eval_episodes": cfg.eval_episodes,
+            },
+            indent=2,
+        )
+    )
     train = [
-        sys.executable, "-m", "lerobot_primenet.fast_train", f"--policy.type={method.policy_type}",
-        "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/{bench.name}",
-        f"--dataset.root={root}", "--dataset.use_imagenet_stats=false", f"--steps={cfg.steps}",
-        f"--batch_size={cfg.batch_size}", f"--save_freq={cfg.steps}", f"--log_freq={max(1, cfg.steps // 20)}",
-        f"--seed={seed}", "--wandb.enable=false", f"--output_dir={out / 'train'}",
-        *[f"--policy.{key}={json.dumps(value) if not isinstance(value, str) else value}"
-          for key, value in method.overrides.items()],
+        sys.executable,
+        "-m",
+        "lerobot_primenet.fast_train",
+        f"--policy.type={method.policy_type}",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        f"--dataset.repo_id=local/{bench.name}",
+        f"--dataset.root={root}",
+        "--dataset.use_imagenet_stats=false",
+        f"--steps={cfg.steps}",
+        f"--batch_size={cfg.batch_size}",
+        f"--save_freq={cfg.steps}",
+        f"--log_freq={max(1, cfg.steps // 20)}",
+        f"--seed={seed}",
+        "--wandb.enable=false",
+        f"--output_dir={out / 'train'}",
+        *[
+            f"--policy.{key}={json.dumps(value) if not isinstance(value, str) else value}"
+            for key, value in method.overrides.items()
+        ],
     ]
     start = time.perf_counter()
     with open(out / "run.log", "w") as log:
-        subprocess.run(train, check=True, stdout=log, stderr=subprocess.STDOUT,
-                       env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"})
+        subprocess.run(
+            train,
+            check=True,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
+        )
     train_s = time.perf_counter() - start
-    env_cfg = MujocoPOMDPEnv(task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length, render_every=0)
-    evaluation = evaluate_checkpoint(out / "train/checkpoints/last/pretrained_model", env_cfg,
-                                     cfg.eval_episodes, cfg.eval_batch_size, seed=100_000 + 1000 * seed)
+    env_cfg = MujocoPOMDPEnv(
+        task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length, render_every=0
+    )
+    evaluation = evaluate_checkpoint(
+        out / "train/checkpoints/last/pretrained_model",
+        env_cfg,
+        cfg.eval_episodes,
+        cfg.eval_batch_size,
+        seed=100_000 + 1000 * seed,
+    )
     metrics = {"benchmark": bench_name, "method": method_name, "seed": seed, "train_s": train_s, **evaluation}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
@@ -201,7 +253,9 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
             if e is None:
                 cells.append("– | – | –")
                 continue
-            norm = f"{e['normalized_mean']:.2f} ± {e['normalized_std']:.2f}" if "normalized_mean" in e else "–"
+            norm = (
+                f"{e['normalized_mean']:.2f} ± {e['normalized_std']:.2f}" if "normalized_mean" in e else "–"
+            )
             cells.append(f"{e['return_mean']:.0f} ± {e['return_std']:.0f} | {norm} | {e['train_s_mean']:.0f}")
         lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
     demonstrators = {b.name: b.demonstrator for b in benches}
@@ -219,8 +273,13 @@ def plot(table: dict, path: Path) -> None:
     fig, axes = plt.subplots(1, len(table), figsize=(4.5 * len(table), 3.5), squeeze=False)
     for ax, (bench, methods) in zip(axes[0], table.items(), strict=True):
         names = list(methods)
-        ax.bar(names, [methods[n]["return_mean"] for n in names], yerr=[methods[n]["return_std"] for n in names],
-               capsize=3, color="tab:blue")
+        ax.bar(
+            names,
+            [methods[n]["return_mean"] for n in names],
+            yerr=[methods[n]["return_std"] for n in names],
+            capsize=3,
+            color="tab:blue",
+        )
         ax.set_title(bench)
         ax.set_ylabel("return")
         ax.tick_params(axis="x", rotation=60)
@@ -233,10 +292,16 @@ def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
     cfg = SweepConfig.load(cfg_path)
     for bench in cfg.benchmarks:
         prepare_dataset(cfg, bench)
-    todo = [(b.name, m.name, s) for b in cfg.benchmarks for m in cfg.methods for s in cfg.seeds
-            if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists()]
+    todo = [
+        (b.name, m.name, s)
+        for b in cfg.benchmarks
+        for m in cfg.methods
+        for s in cfg.seeds
+        if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists()
+    ]
     workers = jobs or cfg.jobs or os.cpu_count() or 1
     with tqdm(total=len(todo), desc=f"sweep ({workers} parallel)", unit="run") as progress:
+
         def launch(run):
             subprocess.run(run_command(cfg_path, *run), check=True, capture_output=True)
             progress.update()
@@ -247,7 +312,9 @@ def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("config")
     parser.add_argument("--run", nargs=3, metavar=("BENCHMARK", "METHOD", "SEED"), help="run a single run")
     parser.add_argument("--print-commands", action="store_true", help="print one command per missing run")

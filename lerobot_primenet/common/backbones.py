@@ -27,7 +27,9 @@ def module_key(feature_key: str) -> str:
 class ImageEncoder(nn.Module):
     """Small CNN (Nature-DQN style): (B, C_in, H, W) -> (B, feature_dim). Trained from scratch."""
 
-    def __init__(self, in_channels: int, height: int, width: int, channels: tuple[int, ...], feature_dim: int):
+    def __init__(
+        self, in_channels: int, height: int, width: int, channels: tuple[int, ...], feature_dim: int
+    ):
         super().__init__()
         kernels, strides = (8, 4, 3), (4, 2, 1)
         layers: list[nn.Module] = []
@@ -130,7 +132,9 @@ class PolicyNetwork(nn.Module):
             previous = size
         self.head = nn.Linear(previous + (fusion_dim if fusion_stage == "late" else 0), action_dim)
 
-    def forward(self, frames: dict[str, Tensor], fusion_input: Tensor | None = None) -> tuple[Tensor, list[Tensor]]:
+    def forward(
+        self, frames: dict[str, Tensor], fusion_input: Tensor | None = None
+    ) -> tuple[Tensor, list[Tensor]]:
         if (fusion_input is None) != (self.fusion_dim == 0):
             raise ValueError(
                 f"This network was built with fusion_dim={self.fusion_dim}; "

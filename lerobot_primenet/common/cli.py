@@ -10,7 +10,9 @@ from dataclasses import asdict, fields
 def dataclass_parser(cls, description: str | None, required: tuple[str, ...] = ()) -> argparse.ArgumentParser:
     """One ``--kebab-case`` flag per field of ``cls``: dicts as JSON, bools as switches, tuples as lists,
     ``None`` defaults as optional ints."""
-    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=description, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     defaults = asdict(cls())
     for f in fields(cls):
         value, flag = defaults[f.name], "--" + f.name.replace("_", "-")
@@ -27,6 +29,8 @@ def dataclass_parser(cls, description: str | None, required: tuple[str, ...] = (
     return parser
 
 
-def parse_dataclass(cls, description: str | None, argv: list[str] | None = None, required: tuple[str, ...] = ()):
+def parse_dataclass(
+    cls, description: str | None, argv: list[str] | None = None, required: tuple[str, ...] = ()
+):
     namespace = vars(dataclass_parser(cls, description, required).parse_args(argv))
     return cls(**{k: tuple(v) if isinstance(getattr(cls(), k), tuple) else v for k, v in namespace.items()})

@@ -87,7 +87,9 @@ class HistoryBCConfig(PreTrainedConfig):
                 "(a history of length 1 has no older frames to leave out)."
             )
         if not self.hidden_dims or any(d <= 0 for d in self.hidden_dims):
-            raise ValueError(f"`hidden_dims` must be a non-empty list of positive sizes, got {self.hidden_dims}.")
+            raise ValueError(
+                f"`hidden_dims` must be a non-empty list of positive sizes, got {self.hidden_dims}."
+            )
 
     # --- LeRobot hooks -----------------------------------------------------------------------------
     @property
@@ -158,11 +160,17 @@ class HistoryBCConfig(PreTrainedConfig):
                 f"The dataset/env provides only: {given}."
             )
         if "action" not in (self.output_features or {}):
-            raise ValueError(f"An `action` output feature is needed; got {sorted((self.output_features or {}))}.")
+            raise ValueError(
+                f"An `action` output feature is needed; got {sorted(self.output_features or {})}."
+            )
         for key, ft in self.observation_features.items():
             expected_ndim = 3 if ft.type is FeatureType.VISUAL else 1
             if len(ft.shape) != expected_ndim:
                 raise ValueError(
                     f"Feature `{key}` has shape {tuple(ft.shape)}; expected "
-                    + ("(channels, height, width) for images." if expected_ndim == 3 else "a flat vector (dim,).")
+                    + (
+                        "(channels, height, width) for images."
+                        if expected_ndim == 3
+                        else "a flat vector (dim,)."
+                    )
                 )

@@ -60,7 +60,9 @@ def add_key_input(observation: dict[str, Any], feature_keys: list[str], key_fram
     return out
 
 
-def history_windows(observation: dict[str, Any], feature_shapes: dict[str, list[int]], n_obs_steps: int) -> list[str]:
+def history_windows(
+    observation: dict[str, Any], feature_shapes: dict[str, list[int]], n_obs_steps: int
+) -> list[str]:
     """Validate the observation features and return those that carry a history window.
 
     Each feature must be either one frame (B, *shape) -- inference -- or a window (B, n_obs_steps, *shape)

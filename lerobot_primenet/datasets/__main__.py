@@ -19,12 +19,16 @@ PAPER_SIZES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000}
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--task", default="Hopper-v5", help="gymnasium MuJoCo task")
     parser.add_argument("--pomdp", default="noisy_velocity", choices=POMDP_MODES)
     parser.add_argument("--velocity-noise-std", type=float, default=0.2)
     parser.add_argument("--frames", type=int, default=None, help="transitions (default: the paper's size)")
-    parser.add_argument("--expert", default=None, help="'shipped' (default if available), a path stem, or 'random'")
+    parser.add_argument(
+        "--expert", default=None, help="'shipped' (default if available), a path stem, or 'random'"
+    )
     parser.add_argument("--dart-noise-std", type=float, default=0.0, help="noise on executed actions (DART)")
     parser.add_argument("--root", type=Path, required=True, help="new dataset folder (must not exist)")
     parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/<folder name>)")
@@ -41,8 +45,14 @@ def main(argv: list[str] | None = None) -> None:
     env_cfg = MujocoPOMDPEnv(task=args.task, pomdp=args.pomdp, velocity_noise_std=args.velocity_noise_std)
     frames = args.frames or PAPER_SIZES.get(args.task, 10_000)
     dataset = record_dataset(
-        env_cfg, actor, args.repo_id or f"local/{args.root.name}", args.root, frames, args.seed,
-        actor_name=name, action_noise_std=args.dart_noise_std,
+        env_cfg,
+        actor,
+        args.repo_id or f"local/{args.root.name}",
+        args.root,
+        frames,
+        args.seed,
+        actor_name=name,
+        action_noise_std=args.dart_noise_std,
     )
     print(f"recorded {dataset.num_frames} frames in {dataset.num_episodes} episodes to {args.root} ({name})")
 

@@ -70,10 +70,20 @@ def record_dataset(
     if actor is None:
         actor = random_actor(env.action_space.low, env.action_space.high)
     features = {
-        "observation.state": {"dtype": "float32", "shape": (obs_dim,), "names": [f"obs_{i}" for i in range(obs_dim)]},
-        "action": {"dtype": "float32", "shape": (action_dim,), "names": [f"act_{i}" for i in range(action_dim)]},
+        "observation.state": {
+            "dtype": "float32",
+            "shape": (obs_dim,),
+            "names": [f"obs_{i}" for i in range(obs_dim)],
+        },
+        "action": {
+            "dtype": "float32",
+            "shape": (action_dim,),
+            "names": [f"act_{i}" for i in range(action_dim)],
+        },
     }
-    dataset = LeRobotDataset.create(repo_id=repo_id, fps=env_cfg.fps, features=features, root=root, use_videos=False)
+    dataset = LeRobotDataset.create(
+        repo_id=repo_id, fps=env_cfg.fps, features=features, root=root, use_videos=False
+    )
     task = f"{env_cfg.task} ({env_cfg.pomdp})"
     rng = np.random.default_rng(seed)
     recorded, episode = 0, 0

@@ -39,7 +39,9 @@ def velocity_indices(env: gym.Env, seed: int = 0) -> np.ndarray:
     """
     base = env.unwrapped
     if not hasattr(base, "set_state") or not hasattr(base, "_get_obs"):
-        raise TypeError(f"{env.spec.id if env.spec else env} is not a gymnasium MuJoCo env (no set_state/_get_obs).")
+        raise TypeError(
+            f"{env.spec.id if env.spec else env} is not a gymnasium MuJoCo env (no set_state/_get_obs)."
+        )
     base.reset(seed=seed)
     qpos = base.data.qpos.copy()
     qvel = 0.1234 + 0.0173 * np.arange(base.model.nv)
@@ -49,7 +51,9 @@ def velocity_indices(env: gym.Env, seed: int = 0) -> np.ndarray:
     for value in qvel:
         hits = np.flatnonzero(np.isclose(obs, value, rtol=0.0, atol=1e-9))
         if len(hits) > 1:
-            raise RuntimeError(f"qvel value {value} appears {len(hits)} times in the observation; cannot tell.")
+            raise RuntimeError(
+                f"qvel value {value} appears {len(hits)} times in the observation; cannot tell."
+            )
         found.extend(hits.tolist())
     base.reset(seed=seed)
     return np.array(sorted(found), dtype=np.int64)
@@ -87,7 +91,9 @@ class MujocoPOMDPWrapper(gym.Wrapper):
         self.velocity_idx = velocity_indices(env)
         full_dim = env.observation_space.shape[0]
         self.kept_idx = (
-            np.setdiff1d(np.arange(full_dim), self.velocity_idx) if pomdp == "positions_only" else np.arange(full_dim)
+            np.setdiff1d(np.arange(full_dim), self.velocity_idx)
+            if pomdp == "positions_only"
+            else np.arange(full_dim)
         )
         self.observation_space = gym.spaces.Dict(
             {"agent_pos": gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept_idx),), dtype=np.float32)}
@@ -102,7 +108,9 @@ class MujocoPOMDPWrapper(gym.Wrapper):
         """Map a clean observation to what the agent sees in this POMDP mode (float32)."""
         obs = np.asarray(true_obs, dtype=np.float64).copy()
         if self.pomdp == "noisy_velocity" and self.velocity_noise_std > 0:
-            obs[self.velocity_idx] += self._noise_rng.normal(0.0, self.velocity_noise_std, len(self.velocity_idx))
+            obs[self.velocity_idx] += self._noise_rng.normal(
+                0.0, self.velocity_noise_std, len(self.velocity_idx)
+            )
         return obs[self.kept_idx].astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -173,7 +181,9 @@ def make_mujoco_pomdp_env(
         env = gym.make(task, max_episode_steps=episode_length, disable_env_checker=True, **kwargs)
     except gym.error.Error as e:
         raise ValueError(f"Cannot make MuJoCo task {task!r}: {e}") from e
-    return MujocoPOMDPWrapper(env, pomdp=pomdp, velocity_noise_std=velocity_noise_std, render_every=render_every)
+    return MujocoPOMDPWrapper(
+        env, pomdp=pomdp, velocity_noise_std=velocity_noise_std, render_every=render_every
+    )
 
 
 def register_gym_env() -> None:

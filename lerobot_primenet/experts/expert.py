@@ -26,7 +26,9 @@ SHIPPED_DIR = "lerobot_primenet.experts.shipped"
 class ExpertActor(nn.Module):
     """SB3's deterministic actor: MLP -> tanh (SAC: mu then tanh; TD3: tanh output) -> action bounds."""
 
-    def __init__(self, obs_dim: int, action_dim: int, net_arch: list[int], low: list[float], high: list[float]):
+    def __init__(
+        self, obs_dim: int, action_dim: int, net_arch: list[int], low: list[float], high: list[float]
+    ):
         super().__init__()
         layers: list[nn.Module] = []
         previous = obs_dim
@@ -116,7 +118,9 @@ def export_sb3_actor(model, env, card: dict, stem: str | Path) -> Expert:
         target.load_state_dict(source.state_dict())
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
-    save_file({k: v.contiguous() for k, v in actor.state_dict().items()}, str(stem.with_suffix(".safetensors")))
+    save_file(
+        {k: v.contiguous() for k, v in actor.state_dict().items()}, str(stem.with_suffix(".safetensors"))
+    )
     card = {**card, "actor": arch}
     stem.with_suffix(".json").write_text(json.dumps(card, indent=2))
     return Expert(actor, card)

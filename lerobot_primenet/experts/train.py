@@ -49,7 +49,9 @@ class ExpertArgs:
     run_dir: str = ""  # default: eval/runs/experts/<env>-<algo>-s<seed>
     torch_threads: int = 1  # one thread each, so two trainings can share the 2 cores
     extra: dict = field(default_factory=dict)  # algorithm kwargs, e.g. {"learning_rate": 3e-4}
-    ship: bool = False  # also copy the exported actor + card into the package (lerobot_primenet/experts/shipped)
+    ship: bool = (
+        False  # also copy the exported actor + card into the package (lerobot_primenet/experts/shipped)
+    )
 
 
 def evaluate(model, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
@@ -83,7 +85,11 @@ class ProgressCheckpointEval(BaseCallback):
 
     def _on_training_start(self) -> None:
         self.bar = tqdm(
-            total=self.args.total_steps, initial=self.num_timesteps, desc=self.args.env, unit="step", mininterval=10
+            total=self.args.total_steps,
+            initial=self.num_timesteps,
+            desc=self.args.env,
+            unit="step",
+            mininterval=10,
         )
 
     def _on_step(self) -> bool:

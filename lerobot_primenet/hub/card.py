@@ -44,7 +44,10 @@ METHODS = {
         "key input only (BC-SO): the baselines of the PrimeNet paper.",
         PRIMENET_BIBTEX,
     ),
-    "average_ensemble": ("**Average-ensemble** of a BC-OH and a BC-SO network (PrimeNet paper, appendix E).", PRIMENET_BIBTEX),
+    "average_ensemble": (
+        "**Average-ensemble** of a BC-OH and a BC-SO network (PrimeNet paper, appendix E).",
+        PRIMENET_BIBTEX,
+    ),
     "history_dropout": (
         "**History-dropout** (Bansal et al., ChauffeurNet): BC-OH with dropout on the historical frames.",
         "@inproceedings{bansal2019chauffeurnet,\n  title = {ChauffeurNet: Learning to Drive by Imitating the Best "
@@ -137,7 +140,11 @@ def metrics_from_eval_info(eval_info: dict | None) -> dict:
     if not eval_info:
         return {}
     overall = eval_info.get("overall", eval_info)
-    return {k: round(v, 3) if isinstance(v, float) else v for k, v in overall.items() if isinstance(v, (int, float))}
+    return {
+        k: round(v, 3) if isinstance(v, float) else v
+        for k, v in overall.items()
+        if isinstance(v, (int, float))
+    }
 
 
 def training_command(policy_type: str, cfg) -> str:
@@ -159,17 +166,23 @@ def training_command(policy_type: str, cfg) -> str:
     return " \\\n  ".join(parts)
 
 
-def build_model_card(policy, dataset_repo_id: str | None, cfg=None, dataset_meta=None, eval_info: dict | None = None):
+def build_model_card(
+    policy, dataset_repo_id: str | None, cfg=None, dataset_meta=None, eval_info: dict | None = None
+):
     """Render the plugin's model card for ``policy`` (no network access)."""
     config = policy.config
     policy_type = config.type
-    summary, bibtex = METHODS.get(policy_type, (f"A **{policy_type}** policy of the PrimeNet plugin.", PRIMENET_BIBTEX))
+    summary, bibtex = METHODS.get(
+        policy_type, (f"A **{policy_type}** policy of the PrimeNet plugin.", PRIMENET_BIBTEX)
+    )
     context = _build_card_context(cfg, dataset_meta, config.input_features, config.output_features)
     env = None
     env_args = "--env.type=<env> --env.task=<task>"
     if cfg is not None and cfg.env is not None:
         env = f"{cfg.env.type}" + (f" / {cfg.env.task}" if getattr(cfg.env, "task", None) else "")
-        env_args = f"--env.type={cfg.env.type}" + (f" --env.task={cfg.env.task}" if getattr(cfg.env, "task", None) else "")
+        env_args = f"--env.type={cfg.env.type}" + (
+            f" --env.task={cfg.env.task}" if getattr(cfg.env, "task", None) else ""
+        )
     if eval_info is None and cfg is not None and cfg.output_dir is not None:
         candidate = Path(cfg.output_dir) / "eval_info.json"
         if candidate.exists():

@@ -32,9 +32,10 @@ def load_train_config(checkpoint: Path):
 
 def prepare_upload(checkpoint: str | Path, repo_id: str, folder: Path, eval_info: dict | None = None) -> Path:
     """Copy the checkpoint's files into ``folder`` and write the model card; returns the folder."""
-    import lerobot_primenet  # noqa: F401  (registers the policy types)
     from lerobot.datasets import LeRobotDatasetMetadata
     from lerobot.policies import get_policy_class
+
+    import lerobot_primenet  # noqa: F401  (registers the policy types)
 
     from .card import build_model_card
 
@@ -53,27 +54,35 @@ def prepare_upload(checkpoint: str | Path, repo_id: str, folder: Path, eval_info
     for path in checkpoint.iterdir():
         if path.is_file() and any(path.match(p) for p in UPLOAD_PATTERNS) and path.name != "README.md":
             shutil.copy2(path, folder / path.name)
-    card = build_model_card(policy, cfg.dataset.repo_id if cfg else None, cfg=cfg, dataset_meta=dataset_meta,
-                            eval_info=eval_info)
+    card = build_model_card(
+        policy, cfg.dataset.repo_id if cfg else None, cfg=cfg, dataset_meta=dataset_meta, eval_info=eval_info
+    )
     card.save(str(folder / "README.md"))
     return folder
 
 
-def push_checkpoint(checkpoint: str | Path, repo_id: str, eval_info: dict | None = None,
-                    private: bool | None = None) -> str:
+def push_checkpoint(
+    checkpoint: str | Path, repo_id: str, eval_info: dict | None = None, private: bool | None = None
+) -> str:
     """Upload a checkpoint folder with its card to ``repo_id``; returns the commit URL."""
     api = HfApi()
     repo_id = api.create_repo(repo_id=repo_id, private=private, exist_ok=True).repo_id
     with tempfile.TemporaryDirectory() as tmp:
         folder = prepare_upload(checkpoint, repo_id, Path(tmp) / "upload", eval_info)
-        info = api.upload_folder(repo_id=repo_id, repo_type="model", folder_path=folder,
-                                 commit_message="Upload policy, processors, train config and model card",
-                                 allow_patterns=UPLOAD_PATTERNS)
+        info = api.upload_folder(
+            repo_id=repo_id,
+            repo_type="model",
+            folder_path=folder,
+            commit_message="Upload policy, processors, train config and model card",
+            allow_patterns=UPLOAD_PATTERNS,
+        )
     return str(info.repo_url.url if hasattr(info, "repo_url") else info)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("checkpoint", type=Path, help="a pretrained_model folder")
     parser.add_argument("--repo-id", required=True, help="<user>/<name> on the Hub")
     parser.add_argument("--eval-info", type=Path, default=None, help="a lerobot-eval eval_info.json")

@@ -32,7 +32,9 @@ def main(out: Path) -> None:
     policy.eval()
     policy.reset()
     inputs = torch.stack([dataset[i]["observation.state"] for i in range(6)])  # one episode's first frames
-    actions = torch.cat([postprocessor(policy.select_action(preprocessor({"observation.state": x}))) for x in inputs])
+    actions = torch.cat(
+        [postprocessor(policy.select_action(preprocessor({"observation.state": x}))) for x in inputs]
+    )
     save_file({"observation.state": inputs, "action": actions}, str(out / "expected_io.safetensors"))
     print(f"wrote {out}")
 
