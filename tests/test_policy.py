@@ -208,3 +208,25 @@ def test_batch_that_skipped_the_preprocessor_is_rejected(state_dataset):
     batch = training_batch(history_dataset(state_dataset, 2), range(4), lambda b: b)
     with pytest.raises(KeyError, match="must go through the policy.s preprocessor"):
         policy.forward(batch)
+
+
+@pytest.mark.parametrize("policy_type", ["primenet", "bc"])
+def test_resnet_image_backbone_trains(image_dataset, policy_type):
+    policy, preprocessor, _ = build_policy(
+        image_dataset, policy_type, image_backbone="resnet18", image_feature_dim=32
+    )
+    batch = training_batch(history_dataset(image_dataset, 2), range(4), preprocessor)
+    losses = train_steps(policy, batch, steps=2)
+    assert all(torch.isfinite(torch.tensor(losses)))
+    in_channels = sorted(
+        m.net.conv1.in_channels for m in policy.modules() if type(m).__name__ == "ResNetEncoder"
+    )
+    # the history network sees two stacked RGB frames; PrimeNet's priming module only the current one
+    assert in_channels == ([3, 6] if policy_type == "primenet" else [6])
+
+
+def test_pretrained_weights_need_a_resnet():
+    from lerobot_primenet import PrimeNetConfig
+
+    with pytest.raises(ValueError, match="needs image_backbone=resnet18"):
+        PrimeNetConfig(device="cpu", pretrained_backbone_weights="ResNet18_Weights.IMAGENET1K_V1")

@@ -53,11 +53,64 @@ class ImageEncoder(nn.Module):
         return self.project(self.convs(images))
 
 
+class ResNetEncoder(nn.Module):
+    """torchvision ResNet-18/34 on channel-stacked frames: (B, C_in, H, W) -> (B, feature_dim).
+
+    The first convolution takes ``in_channels`` (frames x channels, plus any early-fusion planes). With
+    ``pretrained_weights`` (a torchvision weights name, e.g. "ResNet18_Weights.IMAGENET1K_V1", which
+    torchvision downloads unless cached) the RGB filters of the first convolution are tiled over the
+    stacked frames and divided by their number, and extra channels start at zero.
+    """
+
+    def __init__(self, arch: str, in_channels: int, feature_dim: int, pretrained_weights: str | None = None):
+        super().__init__()
+        import torchvision
+
+        if arch not in ("resnet18", "resnet34"):
+            raise ValueError(f"Unknown ResNet {arch!r}; choose resnet18 or resnet34.")
+        net = getattr(torchvision.models, arch)(weights=pretrained_weights)
+        rgb = net.conv1.weight.data  # (64, 3, 7, 7)
+        net.conv1 = nn.Conv2d(in_channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
+        if pretrained_weights:
+            frames = in_channels // 3
+            with torch.no_grad():
+                net.conv1.weight.zero_()
+                net.conv1.weight[:, : 3 * frames] = rgb.repeat(1, frames, 1, 1) / max(frames, 1)
+        net.fc = nn.Identity()
+        self.net = net
+        self.project = nn.Sequential(nn.Linear(512, feature_dim), nn.ReLU())
+
+    def forward(self, images: Tensor) -> Tensor:
+        return self.project(self.net(images))
+
+
+IMAGE_BACKBONES = ("small_cnn", "resnet18", "resnet34")
+
+
+def make_image_encoder(
+    backbone: str,
+    in_channels: int,
+    height: int,
+    width: int,
+    channels: tuple[int, ...],
+    feature_dim: int,
+    pretrained_weights: str | None = None,
+) -> nn.Module:
+    """The image encoder named by ``backbone``: the small CNN (default) or a torchvision ResNet."""
+    if backbone == "small_cnn":
+        if pretrained_weights:
+            raise ValueError("The small CNN has no pretrained weights; use image_backbone=resnet18/resnet34.")
+        return ImageEncoder(in_channels, height, width, channels, feature_dim)
+    if backbone in ("resnet18", "resnet34"):
+        return ResNetEncoder(backbone, in_channels, feature_dim, pretrained_weights)
+    raise ValueError(f"Unknown image backbone {backbone!r}; choose one of {list(IMAGE_BACKBONES)}.")
+
+
 class FrameStackEncoder(nn.Module):
     """Encodes a stack of F frames of every observation feature into one feature vector.
 
     State-like features are flattened over frames; each camera's frames are stacked on the channel axis
-    and fed to its own CNN. ``early_dim`` > 0 reserves room for a vector joining the raw inputs: it is
+    and fed to its own image encoder (the small CNN or a ResNet, ``image_backbone``). ``early_dim`` > 0 reserves room for a vector joining the raw inputs: it is
     broadcast as constant image planes into every CNN, or appended to the state vector when there is no
     camera.
     """
@@ -69,6 +122,8 @@ class FrameStackEncoder(nn.Module):
         image_channels: tuple[int, ...],
         image_feature_dim: int,
         early_dim: int = 0,
+        image_backbone: str = "small_cnn",
+        pretrained_weights: str | None = None,
     ):
         super().__init__()
         self.state_keys = [k for k, ft in features.items() if ft.type is not FeatureType.VISUAL]
@@ -77,8 +132,14 @@ class FrameStackEncoder(nn.Module):
         self.cnns = nn.ModuleDict()
         for key in self.image_keys:
             c, h, w = features[key].shape
-            self.cnns[module_key(key)] = ImageEncoder(
-                n_frames * c + early_dim, h, w, tuple(image_channels), image_feature_dim
+            self.cnns[module_key(key)] = make_image_encoder(
+                image_backbone,
+                n_frames * c + early_dim,
+                h,
+                w,
+                tuple(image_channels),
+                image_feature_dim,
+                pretrained_weights,
             )
         state_dim = sum(n_frames * features[k].shape[0] for k in self.state_keys)
         self.out_dim = state_dim + len(self.image_keys) * image_feature_dim
@@ -117,6 +178,8 @@ class PolicyNetwork(nn.Module):
         image_feature_dim: int,
         fusion_dim: int = 0,
         fusion_stage: str = "late",
+        image_backbone: str = "small_cnn",
+        pretrained_weights: str | None = None,
     ):
         super().__init__()
         if fusion_stage not in FUSION_STAGES:
@@ -124,7 +187,15 @@ class PolicyNetwork(nn.Module):
         self.fusion_dim = fusion_dim
         self.fusion_stage = fusion_stage
         early_dim = fusion_dim if fusion_stage == "early" else 0
-        self.encoder = FrameStackEncoder(features, n_frames, image_channels, image_feature_dim, early_dim)
+        self.encoder = FrameStackEncoder(
+            features,
+            n_frames,
+            image_channels,
+            image_feature_dim,
+            early_dim,
+            image_backbone,
+            pretrained_weights,
+        )
         previous = self.encoder.out_dim + (fusion_dim if fusion_stage == "middle" else 0)
         self.trunk = nn.ModuleList()
         for size in hidden_dims:

@@ -14,6 +14,8 @@ from lerobot.configs import FeatureType, NormalizationMode, PreTrainedConfig
 from lerobot.optim import AdamConfig
 from lerobot.utils.constants import OBS_STATE
 
+from .backbones import IMAGE_BACKBONES
+
 KEY_INPUT_CHOICES = ("last_frame", "last_k_frames")
 LOSS_CHOICES = ("mse", "l1")
 
@@ -57,6 +59,12 @@ class HistoryBCConfig(PreTrainedConfig):
     image_encoder_channels: tuple[int, ...] = (32, 64, 64)
     # Size of the feature vector each camera's CNN produces.
     image_feature_dim: int = 256
+    # Image encoder: "small_cnn" (default, trains on CPU) or torchvision "resnet18" / "resnet34" on the
+    # channel-stacked frames (the paper's CILRS uses a ResNet-34).
+    image_backbone: str = "small_cnn"
+    # torchvision weights for the ResNet, e.g. "ResNet18_Weights.IMAGENET1K_V1" (torchvision downloads
+    # them unless they are cached); None = random initialisation, nothing downloaded.
+    pretrained_backbone_weights: str | None = None
 
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
@@ -78,6 +86,9 @@ class HistoryBCConfig(PreTrainedConfig):
         super().__post_init__()
         check_choice("key_input", self.key_input, KEY_INPUT_CHOICES)
         check_choice("loss", self.loss, LOSS_CHOICES)
+        check_choice("image_backbone", self.image_backbone, IMAGE_BACKBONES)
+        if self.pretrained_backbone_weights and self.image_backbone == "small_cnn":
+            raise ValueError("`pretrained_backbone_weights` needs image_backbone=resnet18 or resnet34.")
         if self.n_obs_steps < 1:
             raise ValueError(f"`n_obs_steps` must be >= 1, got {self.n_obs_steps}.")
         if self.key_input == "last_k_frames" and not 1 <= self.key_frames < self.n_obs_steps:
@@ -136,6 +147,8 @@ class HistoryBCConfig(PreTrainedConfig):
             "hidden_dims": tuple(self.hidden_dims),
             "image_channels": tuple(self.image_encoder_channels),
             "image_feature_dim": self.image_feature_dim,
+            "image_backbone": self.image_backbone,
+            "pretrained_weights": self.pretrained_backbone_weights,
         }
 
     def get_optimizer_preset(self) -> AdamConfig:
