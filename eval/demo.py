@@ -1,10 +1,13 @@
-"""The README's demo: record demonstrations, train PrimeNet with `lerobot-train`, evaluate it with
-`lerobot-eval`, print a results table. Everything offline, on data this script makes.
+"""The README's demo: record demonstrations, train PrimeNet and two baselines with `lerobot-train`,
+evaluate each with `lerobot-eval`, print a results table. Everything offline, on data this script makes.
 
-    python eval/demo.py [--task Hopper-v5] [--pomdp noisy_velocity] [--steps 300]
+    python eval/demo.py [--task HalfCheetah-v5] [--pomdp positions_only] [--steps 300]
 
-The demonstrator is a uniform-random policy (the experts arrive with their own issue), so the numbers
-show that the pipeline runs end to end, not what PrimeNet can reach.
+The demonstrator is the task's shipped expert when there is one (the default task is the first of
+Hopper, HalfCheetah, Ant with a shipped expert), otherwise a uniform-random policy -- then the numbers
+only show that the pipeline runs end to end. Same data, steps, batch size, seed and evaluation episodes
+for every method; a few hundred steps is far too short for the methods to separate: the benchmark
+sweeps (`make bench-small`, `make bench`) are the comparison.
 """
 
 from __future__ import annotations
@@ -17,93 +20,124 @@ import time
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
+METHODS = [
+    ("PrimeNet", ["--policy.type=primenet"]),
+    ("vanilla BC (history)", ["--policy.type=bc"]),
+    ("key-input-only BC", ["--policy.type=bc", "--policy.observation_input=key"]),
+]
 
 
-def run(cmd: list[str]) -> float:
-    """Run a CLI command, stream its output to a log next to the run, return its wall time."""
+def run(cmd: list[str], log: Path) -> float:
+    """Run a CLI command with its output in ``log``; return its wall time."""
     start = time.time()
     print("$", " ".join(cmd), flush=True)
-    subprocess.run(cmd, check=True)
+    with open(log, "w") as handle:
+        result = subprocess.run(cmd, stdout=handle, stderr=subprocess.STDOUT)
+    if result.returncode != 0:
+        sys.exit(f"command failed (exit {result.returncode}); see {log}")
     return time.time() - start
+
+
+def default_task() -> str:
+    from lerobot_primenet.experts.expert import list_shipped
+
+    shipped = list_shipped()
+    return next((t for t in ("Hopper-v5", "HalfCheetah-v5", "Ant-v5") if t in shipped), "Hopper-v5")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="Hopper-v5")
+    parser.add_argument("--task", default=None, help="default: the first task with a shipped expert")
     parser.add_argument(
-        "--pomdp", default="noisy_velocity", choices=["noisy_velocity", "positions_only", "full"]
+        "--pomdp", default="positions_only", choices=["noisy_velocity", "positions_only", "full"]
     )
-    parser.add_argument("--frames", type=int, default=2000, help="demonstration transitions to record")
-    parser.add_argument("--steps", type=int, default=300, help="lerobot-train optimisation steps")
-    parser.add_argument("--episodes", type=int, default=4, help="lerobot-eval episodes")
+    parser.add_argument("--frames", type=int, default=5000, help="demonstration transitions to record")
+    parser.add_argument("--steps", type=int, default=300, help="lerobot-train optimisation steps per method")
+    parser.add_argument("--episodes", type=int, default=4, help="lerobot-eval episodes per method")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/demo") / time.strftime("%Y%m%d-%H%M%S"))
     args = parser.parse_args()
 
-    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.datasets import expert_actor, record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
+    from lerobot_primenet.experts.expert import Expert, list_shipped
 
-    env_cfg = MujocoPOMDPEnv(task=args.task, pomdp=args.pomdp)
+    task = args.task or default_task()
+    expert = Expert.shipped(task) if task in list_shipped() else None
+    demonstrator = f"shipped {expert.card['algo']} expert" if expert else "random policy"
+    env_cfg = MujocoPOMDPEnv(task=task, pomdp=args.pomdp)
     dataset_root = args.out / "dataset"
-    repo_id = f"local/{args.task.lower()}_{args.pomdp}_random"
+    repo_id = f"local/{task.lower()}_{args.pomdp}"
     start = time.time()
-    record_dataset(env_cfg, None, repo_id, dataset_root, args.frames, seed=args.seed)
+    record_dataset(
+        env_cfg,
+        expert_actor(expert) if expert else None,
+        repo_id,
+        dataset_root,
+        args.frames,
+        seed=args.seed,
+        actor_name=demonstrator,
+    )
     record_s = time.time() - start
 
     env_args = [
         "--env.type=mujoco_pomdp",
-        f"--env.task={args.task}",
+        f"--env.task={task}",
         f"--env.pomdp={args.pomdp}",
-        "--env.render_every=25",
         f"--eval.n_episodes={args.episodes}",
         f"--eval.batch_size={min(args.episodes, 4)}",
     ]
-    train_s = run(
-        [
-            str(BIN / "lerobot-train"),
-            "--policy.type=primenet",
-            "--policy.device=cpu",
-            "--policy.push_to_hub=false",
-            f"--dataset.repo_id={repo_id}",
-            f"--dataset.root={dataset_root}",
-            "--dataset.use_imagenet_stats=false",
-            f"--steps={args.steps}",
-            "--batch_size=64",
-            f"--save_freq={args.steps}",
-            "--log_freq=100",
-            "--env_eval_freq=0",
-            "--num_workers=0",
-            f"--seed={args.seed}",
-            "--wandb.enable=false",
-            f"--output_dir={args.out / 'train'}",
-        ]
+    rows = []
+    for index, (name, policy_args) in enumerate(METHODS):
+        run_dir = args.out / f"method{index}"
+        run_dir.mkdir(parents=True)
+        train_s = run(
+            [
+                str(BIN / "lerobot-train"),
+                *policy_args,
+                "--policy.device=cpu",
+                "--policy.push_to_hub=false",
+                f"--dataset.repo_id={repo_id}",
+                f"--dataset.root={dataset_root}",
+                "--dataset.use_imagenet_stats=false",
+                f"--steps={args.steps}",
+                "--batch_size=64",
+                f"--save_freq={args.steps}",
+                "--log_freq=100",
+                "--env_eval_freq=0",
+                "--num_workers=0",
+                f"--seed={args.seed}",
+                "--wandb.enable=false",
+                f"--output_dir={run_dir / 'train'}",
+            ],
+            run_dir / "train.log",
+        )
+        eval_s = run(
+            [
+                str(BIN / "lerobot-eval"),
+                f"--policy.path={run_dir / 'train/checkpoints/last/pretrained_model'}",
+                "--policy.device=cpu",
+                *env_args,
+                f"--seed={args.seed}",
+                f"--output_dir={run_dir / 'eval'}",
+            ],
+            run_dir / "eval.log",
+        )
+        overall = json.loads((run_dir / "eval/eval_info.json").read_text())["overall"]
+        rows.append((name, overall["avg_sum_reward"], overall["pc_success"], train_s, eval_s))
+
+    reference = f", expert return {expert.card['eval_return_mean']:.0f}" if expert else ""
+    print(
+        f"\n{task} ({args.pomdp}); {args.frames} demonstration transitions from a {demonstrator}{reference} "
+        f"(recorded in {record_s:.0f} s); {args.steps} lerobot-train steps, batch 64, seed {args.seed}; "
+        f"{args.episodes} lerobot-eval episodes\n"
     )
-    eval_s = run(
-        [
-            str(BIN / "lerobot-eval"),
-            f"--policy.path={args.out / 'train/checkpoints/last/pretrained_model'}",
-            "--policy.device=cpu",
-            *env_args,
-            f"--seed={args.seed}",
-            f"--output_dir={args.out / 'eval'}",
-        ]
-    )
-    overall = json.loads((args.out / "eval/eval_info.json").read_text())["overall"]
-    rows = [
-        ("task", f"{args.task} ({args.pomdp})"),
-        ("demonstrations", f"{args.frames} transitions, random policy ({record_s:.0f} s to record)"),
-        ("lerobot-train primenet", f"{args.steps} steps, batch 64 ({train_s:.0f} s)"),
-        ("lerobot-eval", f"{overall['n_episodes']} episodes ({eval_s:.0f} s)"),
-        ("avg return", f"{overall['avg_sum_reward']:.1f}"),
-        ("success (no fall) %", f"{overall['pc_success']:.0f}"),
-        ("outputs", str(args.out)),
-    ]
-    width = max(len(k) for k, _ in rows)
-    print("\n| " + "what".ljust(width) + " | result |\n|" + "-" * (width + 2) + "|--------|")
-    for key, value in rows:
-        print(f"| {key.ljust(width)} | {value} |")
+    print("| method | avg return | success % | train wall s | eval wall s |\n|---|---|---|---|---|")
+    for name, avg_return, success, train_s, eval_s in rows:
+        print(f"| {name} | {avg_return:.1f} | {success:.0f} | {train_s:.0f} | {eval_s:.0f} |")
+    print(f"\noutputs: {args.out}")
 
 
 if __name__ == "__main__":

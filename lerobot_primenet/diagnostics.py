@@ -116,11 +116,9 @@ def do_zeta_effect(policy, preprocessor, windows: dict, seed: int) -> float | No
     model = getattr(policy, "model", None)
     if policy.config.type != "primenet" or policy.config.zeta_source != "output":
         return None
-    from .common.processor_history import add_key_input
-
     keys = list(policy.config.observation_features)
-    batch = preprocessor({key: windows[key] for key in keys})
-    history, key = policy.split_batch(add_key_input(batch, keys, policy.config.key_frame_indices))
+    # Windows through the preprocessor: normalised, with k(x) added by its key-input step.
+    history, key = policy.split_batch(preprocessor({k: windows[k] for k in keys}))
     action, _, zeta = model(history, key)
     permutation = torch.randperm(zeta.shape[0], generator=torch.Generator().manual_seed(seed))
     swapped, _ = model.main(key if policy.config.main_input == "key" else history, zeta[permutation])
