@@ -178,3 +178,33 @@ def test_every_method_trains_and_evaluates_on_a_hopper_pomdp_dataset_through_the
         cwd=tmp_path,
     )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1
+
+
+def test_lerobot_train_runs_ddp_with_two_cpu_processes(tmp_path, hopper_pomdp_dataset):
+    """LeRobot's multi-process path (accelerate's MULTI_CPU DDP, started by torchrun). On a CPU-only
+    machine `accelerate launch --cpu --num_processes=2` starts a single process, so torchrun it is."""
+    run(
+        [
+            str(BIN / "torchrun"),
+            "--nproc_per_node=2",
+            str(BIN / "lerobot-train"),
+            "--policy.type=primenet",
+            "--policy.training_mode=two_stage",
+            "--policy.two_stage_priming_steps=2",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--dataset.repo_id=test/tiny",
+            f"--dataset.root={hopper_pomdp_dataset}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=4",
+            "--batch_size=8",
+            "--save_freq=4",
+            "--env_eval_freq=0",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'train'}",
+        ],
+        cwd=tmp_path,
+    )
+    state = json.loads((tmp_path / "train/checkpoints/last/training_state/training_step.json").read_text())
+    assert state["num_processes"] == 2 and state["step"] == 4
