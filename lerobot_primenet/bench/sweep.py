@@ -49,6 +49,10 @@ class Method:
     name: str
     policy_type: str
     overrides: dict = field(default_factory=dict)  # extra --policy.<key>=<value> flags
+    # Env keys the observation is recorded and evaluated under (mujoco_pomdp's observation_keys):
+    # ["agent_pos"] = observation.state (the plugin's methods); stock ACT needs ["environment_state"],
+    # Diffusion ["agent_pos", "environment_state"]. The same observations either way.
+    observation_keys: list[str] = field(default_factory=lambda: ["agent_pos"])
 
 
 @dataclass
@@ -81,27 +85,41 @@ def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:
     return Path(cfg.out) / "runs" / bench / method / f"seed{seed}"
 
 
-def dataset_root(cfg: SweepConfig, bench: Benchmark) -> Path:
-    return Path(cfg.out) / "datasets" / bench.name
+def dataset_name(bench: Benchmark, observation_keys: list[str]) -> str:
+    return (
+        bench.name
+        if list(observation_keys) == ["agent_pos"]
+        else f"{bench.name}__{'+'.join(observation_keys)}"
+    )
 
 
-def prepare_dataset(cfg: SweepConfig, bench: Benchmark) -> Path:
-    """Record the benchmark's demonstrations once (written to a temporary folder, then moved)."""
+def dataset_root(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]) -> Path:
+    return Path(cfg.out) / "datasets" / dataset_name(bench, observation_keys)
+
+
+def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]) -> Path:
+    """Record the benchmark's demonstrations once per set of observation keys (same seed, so the same
+    episodes; written to a temporary folder, then moved)."""
     from ..datasets import expert_actor, record_dataset
     from ..envs import MujocoPOMDPEnv
     from ..experts.expert import Expert
 
-    root = dataset_root(cfg, bench)
+    root = dataset_root(cfg, bench, observation_keys)
     if root.exists():
         return root
     tmp = root.with_name(root.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.task))
-    env_cfg = MujocoPOMDPEnv(task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length)
+    env_cfg = MujocoPOMDPEnv(
+        task=bench.task,
+        pomdp=bench.pomdp,
+        episode_length=bench.episode_length,
+        observation_keys=observation_keys,
+    )
     record_dataset(
         env_cfg,
         actor,
-        f"local/{bench.name}",
+        f"local/{dataset_name(bench, observation_keys)}",
         tmp,
         bench.frames,
         seed=0,
@@ -134,7 +152,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     out = run_dir(cfg, bench_name, method_name, seed)
     if (out / "metrics.json").exists():
         return json.loads((out / "metrics.json").read_text())
-    root = prepare_dataset(cfg, bench)
+    root = prepare_dataset(cfg, bench, method.observation_keys)
     shutil.rmtree(out, ignore_errors=True)  # a run that did not finish left no metrics: start it over
     out.mkdir(parents=True)
     (out / "config.json").write_text(
@@ -157,7 +175,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         f"--policy.type={method.policy_type}",
         "--policy.device=cpu",
         "--policy.push_to_hub=false",
-        f"--dataset.repo_id=local/{bench.name}",
+        f"--dataset.repo_id=local/{dataset_name(bench, method.observation_keys)}",
         f"--dataset.root={root}",
         "--dataset.use_imagenet_stats=false",
         f"--steps={cfg.steps}",
@@ -183,7 +201,11 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         )
     train_s = time.perf_counter() - start
     env_cfg = MujocoPOMDPEnv(
-        task=bench.task, pomdp=bench.pomdp, episode_length=bench.episode_length, render_every=0
+        task=bench.task,
+        pomdp=bench.pomdp,
+        episode_length=bench.episode_length,
+        render_every=0,
+        observation_keys=method.observation_keys,
     )
     evaluation = evaluate_checkpoint(
         out / "train/checkpoints/last/pretrained_model",
@@ -291,7 +313,8 @@ def plot(table: dict, path: Path) -> None:
 def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
     cfg = SweepConfig.load(cfg_path)
     for bench in cfg.benchmarks:
-        prepare_dataset(cfg, bench)
+        for keys in {tuple(m.observation_keys) for m in cfg.methods}:
+            prepare_dataset(cfg, bench, list(keys))
     todo = [
         (b.name, m.name, s)
         for b in cfg.benchmarks
@@ -300,15 +323,23 @@ def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
         if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists()
     ]
     workers = jobs or cfg.jobs or os.cpu_count() or 1
+    failed = []
     with tqdm(total=len(todo), desc=f"sweep ({workers} parallel)", unit="run") as progress:
 
         def launch(run):
-            subprocess.run(run_command(cfg_path, *run), check=True, capture_output=True)
+            result = subprocess.run(run_command(cfg_path, *run), capture_output=True, text=True)
+            if result.returncode != 0:  # keep going; report every failure at the end
+                failed.append(
+                    f"{'/'.join(map(str, run))}: see {run_dir(cfg, *run) / 'run.log'}\n{result.stderr[-1500:]}"
+                )
             progress.update()
 
         with ThreadPoolExecutor(max_workers=workers) as pool:
             list(pool.map(launch, todo))
-    return aggregate(cfg)
+    table = aggregate(cfg)
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed:\n" + "\n".join(failed))
+    return table
 
 
 def main(argv: list[str] | None = None) -> None:

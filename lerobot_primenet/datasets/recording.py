@@ -17,6 +17,7 @@ from lerobot.datasets import LeRobotDataset
 from tqdm import tqdm
 
 from ..envs import MujocoPOMDPEnv, make_mujoco_pomdp_env
+from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 
 RECORDING_INFO = "meta/primenet_recording.json"
 
@@ -64,22 +65,22 @@ def record_dataset(
         velocity_noise_std=env_cfg.velocity_noise_std,
         episode_length=env_cfg.episode_length,
         render_mode=None,
+        observation_keys=tuple(env_cfg.observation_keys),
     )
-    obs_dim = env.observation_space["agent_pos"].shape[0]
+    env_key = env.observation_keys[0]
+    obs_dim = env.observation_space[env_key].shape[0]
     action_dim = env.action_space.shape[0]
     if actor is None:
         actor = random_actor(env.action_space.low, env.action_space.high)
+    names = [f"obs_{i}" for i in range(obs_dim)]
     features = {
-        "observation.state": {
-            "dtype": "float32",
-            "shape": (obs_dim,),
-            "names": [f"obs_{i}" for i in range(obs_dim)],
-        },
-        "action": {
-            "dtype": "float32",
-            "shape": (action_dim,),
-            "names": [f"act_{i}" for i in range(action_dim)],
-        },
+        OBSERVATION_KEYS[k]: {"dtype": "float32", "shape": (obs_dim,), "names": names}
+        for k in env.observation_keys
+    }
+    features["action"] = {
+        "dtype": "float32",
+        "shape": (action_dim,),
+        "names": [f"act_{i}" for i in range(action_dim)],
     }
     dataset = LeRobotDataset.create(
         repo_id=repo_id, fps=env_cfg.fps, features=features, root=root, use_videos=False
@@ -92,8 +93,9 @@ def record_dataset(
             obs, info = env.reset(seed=seed + episode)
             done = False
             while not done and recorded < num_frames:
-                action = np.asarray(actor(obs["agent_pos"], info, rng), dtype=np.float32)
-                dataset.add_frame({"observation.state": obs["agent_pos"], "action": action, "task": task})
+                action = np.asarray(actor(obs[env_key], info, rng), dtype=np.float32)
+                frame = {OBSERVATION_KEYS[k]: obs[k] for k in env.observation_keys}
+                dataset.add_frame({**frame, "action": action, "task": task})
                 executed = action
                 if action_noise_std > 0:
                     noise = rng.normal(0.0, action_noise_std, action.shape)
@@ -111,6 +113,7 @@ def record_dataset(
         "task": env_cfg.task,
         "pomdp": env_cfg.pomdp,
         "velocity_noise_std": env_cfg.velocity_noise_std,
+        "observation_keys": list(env.observation_keys),
         "observation": "as seen by the policy (POMDP applied at recording time)",
         "actor": actor_name,
         "dart_action_noise_std": action_noise_std,

@@ -11,9 +11,16 @@ from functools import cache
 
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs import EnvConfig
-from lerobot.utils.constants import ACTION, OBS_STATE
+from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 
-from .mujoco_pomdp import GYM_ID, POMDP_MODES, fps_of, make_mujoco_pomdp_env, register_gym_env
+from .mujoco_pomdp import (
+    GYM_ID,
+    OBSERVATION_KEYS,
+    POMDP_MODES,
+    fps_of,
+    make_mujoco_pomdp_env,
+    register_gym_env,
+)
 
 
 @cache
@@ -39,6 +46,9 @@ class MujocoPOMDPEnv(EnvConfig):
         velocity_noise_std: sigma of the Gaussian noise on joint velocities in ``noisy_velocity`` mode.
         episode_length: time limit in steps; None keeps the task's own (1000 for locomotion).
         render_width / render_height: size of the frames ``lerobot-eval`` writes to its videos.
+        observation_keys: env keys the observation is exposed under: "agent_pos" (-> observation.state,
+            the default) and/or "environment_state" (-> observation.environment_state, for stock ACT /
+            Diffusion on state-only data). Datasets recorded with the same keys match.
         render_every: draw every n-th step only (MuJoCo software rendering is ~10 frames/s here, which
             at every step would cost ~15x the env + policy step); 0 disables rendering (black frames).
             The default 25 keeps the videos (5 frames/s on Hopper) at a fraction of the eval time.
@@ -51,9 +61,12 @@ class MujocoPOMDPEnv(EnvConfig):
     render_width: int = 128
     render_height: int = 128
     render_every: int = 25
+    observation_keys: list[str] = field(default_factory=lambda: ["agent_pos"])
     fps: int = 0  # filled in from the task (1/dt); any value given is checked against it
     features: dict[str, PolicyFeature] = field(default_factory=dict)
-    features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "agent_pos": OBS_STATE})
+    features_map: dict[str, str] = field(
+        default_factory=lambda: {ACTION: ACTION, "agent_pos": OBS_STATE, "environment_state": OBS_ENV_STATE}
+    )
 
     def __post_init__(self) -> None:
         if self.pomdp not in POMDP_MODES:
@@ -64,10 +77,15 @@ class MujocoPOMDPEnv(EnvConfig):
         if self.fps and self.fps != fps:
             raise ValueError(f"`env.fps`={self.fps} does not match {self.task}'s control rate 1/dt = {fps}.")
         self.fps = fps
-        self.features = {
-            ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,)),
-            "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(obs_dim,)),
-        }
+        unknown = set(self.observation_keys) - set(OBSERVATION_KEYS)
+        if unknown or not self.observation_keys:
+            raise ValueError(
+                f"`env.observation_keys` must be a non-empty subset of {list(OBSERVATION_KEYS)}."
+            )
+        kinds = {"agent_pos": FeatureType.STATE, "environment_state": FeatureType.ENV}
+        self.features = {ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
+        for key in self.observation_keys:
+            self.features[key] = PolicyFeature(type=kinds[key], shape=(obs_dim,))
         register_gym_env()
 
     @property
@@ -84,6 +102,7 @@ class MujocoPOMDPEnv(EnvConfig):
             "render_width": self.render_width,
             "render_height": self.render_height,
             "render_every": self.render_every,
+            "observation_keys": tuple(self.observation_keys),
         }
 
     @property

@@ -12,7 +12,9 @@ Which observation entries are joint velocities is *derived* from the task, not h
 state whose qvel entries have distinct values and look up where they appear in ``_get_obs()``.
 
 The observation is exposed as ``{"agent_pos": ...}`` so that LeRobot's ``preprocess_observation``
-turns it into ``observation.state``. ``info["true_observation"]`` always holds the clean, fully observed
+turns it into ``observation.state``; ``observation_keys=("environment_state",)`` (or both) exposes the
+same vector as ``observation.environment_state`` instead (or as well), for stock LeRobot policies that
+insist on an environment state (ACT without cameras, Diffusion). ``info["true_observation"]`` always holds the clean, fully observed
 vector (for a privileged expert, e.g. DAgger labels), and ``info["is_success"]`` is True when the
 episode ran to its time limit without the robot falling (termination).
 """
@@ -28,6 +30,8 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 POMDP_MODES = ("noisy_velocity", "positions_only", "full")
+# env observation key -> LeRobot feature key (what lerobot.envs.utils.preprocess_observation maps it to)
+OBSERVATION_KEYS = {"agent_pos": "observation.state", "environment_state": "observation.environment_state"}
 GYM_ID = "lerobot_primenet/MujocoPOMDP-v0"
 
 
@@ -74,8 +78,15 @@ class MujocoPOMDPWrapper(gym.Wrapper):
         pomdp: str = "noisy_velocity",
         velocity_noise_std: float = 0.2,
         render_every: int = 25,
+        observation_keys: tuple[str, ...] = ("agent_pos",),
     ):
         super().__init__(env)
+        unknown = set(observation_keys) - set(OBSERVATION_KEYS)
+        if unknown or not observation_keys:
+            raise ValueError(
+                f"observation_keys must be a non-empty subset of {list(OBSERVATION_KEYS)}, got {observation_keys}."
+            )
+        self.observation_keys = tuple(observation_keys)
         if pomdp not in POMDP_MODES:
             raise ValueError(f"Unknown POMDP mode {pomdp!r}; choose one of {list(POMDP_MODES)}.")
         if velocity_noise_std < 0:
@@ -95,9 +106,8 @@ class MujocoPOMDPWrapper(gym.Wrapper):
             if pomdp == "positions_only"
             else np.arange(full_dim)
         )
-        self.observation_space = gym.spaces.Dict(
-            {"agent_pos": gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept_idx),), dtype=np.float32)}
-        )
+        box = gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept_idx),), dtype=np.float32)
+        self.observation_space = gym.spaces.Dict({key: box for key in self.observation_keys})
         self.metadata = {**env.metadata, "render_fps": fps_of(env)}
         self._noise_rng = np.random.default_rng()
         self._steps = 0
@@ -120,7 +130,7 @@ class MujocoPOMDPWrapper(gym.Wrapper):
         self._steps = 0
         self._last_frame = None
         info = {**info, "true_observation": np.asarray(true_obs, dtype=np.float32), "is_success": False}
-        return {"agent_pos": self.observe(true_obs)}, info
+        return self.as_dict(self.observe(true_obs)), info
 
     def step(self, action):
         true_obs, reward, terminated, truncated, info = self.env.step(action)
@@ -130,7 +140,10 @@ class MujocoPOMDPWrapper(gym.Wrapper):
             "true_observation": np.asarray(true_obs, dtype=np.float32),
             "is_success": bool(truncated and not terminated),
         }
-        return {"agent_pos": self.observe(true_obs)}, reward, terminated, truncated, info
+        return self.as_dict(self.observe(true_obs)), reward, terminated, truncated, info
+
+    def as_dict(self, observation: np.ndarray) -> dict[str, np.ndarray]:
+        return {key: observation for key in self.observation_keys}
 
     # --- rendering -----------------------------------------------------------------------------------
     def render(self):
@@ -168,6 +181,7 @@ def make_mujoco_pomdp_env(
     render_width: int = 128,
     render_height: int = 128,
     render_every: int = 25,
+    observation_keys: tuple[str, ...] = ("agent_pos",),
 ) -> MujocoPOMDPWrapper:
     """Build ``task`` (any gymnasium MuJoCo id, e.g. ``Hopper-v5``) wrapped in the chosen POMDP mode.
 
@@ -182,7 +196,11 @@ def make_mujoco_pomdp_env(
     except gym.error.Error as e:
         raise ValueError(f"Cannot make MuJoCo task {task!r}: {e}") from e
     return MujocoPOMDPWrapper(
-        env, pomdp=pomdp, velocity_noise_std=velocity_noise_std, render_every=render_every
+        env,
+        pomdp=pomdp,
+        velocity_noise_std=velocity_noise_std,
+        render_every=render_every,
+        observation_keys=tuple(observation_keys),
     )
 
 
