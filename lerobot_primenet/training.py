@@ -7,13 +7,14 @@ checkpoint/logging/eval machinery, so a loop can call it many times in one proce
 
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 
 import torch
 from lerobot.datasets import LeRobotDataset
 from lerobot.datasets.factory import resolve_delta_timestamps
 from tqdm import tqdm
+
+from .fast_data import InMemoryWindows
 
 
 def open_training_dataset(repo_id: str, root: str | Path, policy_config) -> LeRobotDataset:
@@ -25,21 +26,15 @@ def open_training_dataset(repo_id: str, root: str | Path, policy_config) -> LeRo
 def train_policy(
     policy, preprocessor, dataset: LeRobotDataset, steps: int, batch_size: int, seed: int, optimizer=None
 ):
-    """Run ``steps`` optimisation steps on shuffled batches of ``dataset``; returns the optimizer."""
+    """Run ``steps`` optimisation steps on random batches of ``dataset`` (through the in-memory fast path,
+    which gives LeRobotDataset's exact windows); returns the optimizer so training can continue."""
     if optimizer is None:
         optimizer = policy.config.get_optimizer_preset().build(policy.get_optim_params())
+    windows = InMemoryWindows(dataset, dataset.delta_timestamps)
     generator = torch.Generator().manual_seed(seed)
-    loader = torch.utils.data.DataLoader(
-        dataset,
-        batch_size=batch_size,
-        shuffle=True,
-        drop_last=len(dataset) >= batch_size,
-        generator=generator,
-    )
-    batches = itertools.chain.from_iterable(itertools.repeat(loader))
     policy.train()
     for _ in tqdm(range(steps), desc="training", leave=False, mininterval=5):
-        loss, _ = policy.forward(preprocessor(next(batches)))
+        loss, _ = policy.forward(preprocessor(windows.sample(batch_size, generator)))
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
