@@ -228,7 +228,18 @@ def expert_return(task: str) -> float | None:
     return json.loads(shipped[task].with_suffix(".json").read_text()).get("eval_return_mean")
 
 
-def aggregate(cfg: SweepConfig) -> dict:
+def provenance(cfg_path: str | Path | None) -> dict:
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    return {
+        "command": f"python -m lerobot_primenet.bench.sweep {cfg_path}",
+        "commit": commit,
+        "date": time.strftime("%Y-%m-%d"),
+    }
+
+
+def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     """Mean ± std over seeds per benchmark and method; writes table.md, results.json, returns.png."""
     table: dict = {}
     for bench in cfg.benchmarks:
@@ -252,8 +263,11 @@ def aggregate(cfg: SweepConfig) -> dict:
             table.setdefault(bench.name, {})[method.name] = entry
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps({"config": asdict(cfg), "results": table}, indent=2))
-    (out / "table.md").write_text(render_table(cfg, table))
+    meta = provenance(cfg_path)
+    (out / "results.json").write_text(json.dumps({**meta, "config": asdict(cfg), "results": table}, indent=2))
+    (out / "table.md").write_text(
+        render_table(cfg, table) + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
+    )
     plot(table, out / "returns.png")
     return table
 
@@ -336,7 +350,7 @@ def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
 
         with ThreadPoolExecutor(max_workers=workers) as pool:
             list(pool.map(launch, todo))
-    table = aggregate(cfg)
+    table = aggregate(cfg, cfg_path)
     if failed:
         raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed:\n" + "\n".join(failed))
     return table
