@@ -19,6 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from lerobot_primenet.common.provenance import provenance
+
 BIN = Path(sys.executable).parent
 
 
@@ -90,15 +92,7 @@ def main(argv: list[str] | None = None) -> None:
                 "n_episodes": overall["n_episodes"],
             }
         )
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
-    meta = {
-        "command": "python eval/bench_eval_render.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "commit": commit,
-        "date": time.strftime("%Y-%m-%d"),
-        "task": args.task,
-    }
+    meta = {**provenance("python eval/bench_eval_render.py", argv), "task": args.task}
     label = {0: "no rendering", 1: "every frame"}
     lines = [
         f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",
@@ -109,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
     for r in rows:
         name = label.get(r["render_every"], f"every {r['render_every']}th frame")
         lines.append(f"| {name} | {r['wall_s']} | {r['eval_s']} | {r['avg_sum_reward']:.1f} |")
-    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {commit}, {meta['date']}\n"
+    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     args.out.mkdir(parents=True, exist_ok=True)
     stem = f"eval_render_{args.task.split('-')[0].lower()}"
     (args.out / f"{stem}.md").write_text(table)

@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from lerobot_primenet.common.provenance import provenance
+
 BIN = Path(sys.executable).parent
 
 
@@ -82,10 +84,8 @@ def main(argv: list[str] | None = None) -> None:
         seconds = times[long] - times[args.short]
         rows[name] = {"wall_s": times, "samples_per_s": (long - args.short) * args.batch_size / seconds}
     ratio = rows["fast_train"]["samples_per_s"] / rows["lerobot-train"]["samples_per_s"]
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
-    command = "python eval/bench_fast_path.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    meta = provenance("python eval/bench_fast_path.py", argv)
+    commit, command = meta["commit"], meta["command"]
     table = (
         "\n".join(
             [

@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import torch
 from torch.utils.data import default_collate
+
+from lerobot_primenet.common.provenance import provenance
 
 
 def build(policy_type: str, dataset, overrides: dict):
@@ -109,13 +109,8 @@ def main(argv: list[str] | None = None) -> dict:
         }
         for m, r in runs.items()
     }
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
     meta = {
-        "command": "python eval/bench_train_speed.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "commit": commit,
-        "date": time.strftime("%Y-%m-%d"),
+        **provenance("python eval/bench_train_speed.py", argv),
         "task": args.task,
         "batch_size": args.batch_size,
         "timed_steps_per_method": total_steps,
@@ -130,7 +125,7 @@ def main(argv: list[str] | None = None) -> dict:
     ]
     for m, r in results.items():
         lines.append(f"| {m} | {r['steps_per_s']:.0f} | {r['relative_to_' + base]:.2f} | {r['parameters']} |")
-    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {commit}, {meta['date']}\n"
+    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "train_speed.md").write_text(table)
     (args.out / "train_speed.json").write_text(json.dumps({**meta, "results": results}, indent=2))

@@ -19,8 +19,6 @@ full-batch Adam, lr 1e-3.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -30,6 +28,7 @@ import torch
 from torch import nn
 
 from lerobot_primenet.common.cli import dataclass_parser
+from lerobot_primenet.common.provenance import provenance
 
 ZETAS = {"0": lambda x: torch.zeros_like(x), "x^4": lambda x: x**4, "x^5": lambda x: x**5}
 REGIONS = {"iid": (0.0, 1.0), "ood": (1.0, 2.0)}
@@ -165,18 +164,15 @@ def main(argv: list[str] | None = None) -> dict:
     result = run(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
     meta = {
-        "command": "python eval/toy_regression.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "commit": commit,
-        "date": time.strftime("%Y-%m-%d"),
+        **provenance("python eval/toy_regression.py", argv),
         "wall_time_s": round(time.time() - start, 1),
         "args": asdict(args),
     }
     table = table_markdown(result["rmse"], args.seeds)
-    (out / "table.md").write_text(table + f"\n`{meta['command']}` at commit {commit}, {meta['date']}\n")
+    (out / "table.md").write_text(
+        table + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
+    )
     (out / "results.json").write_text(json.dumps({**meta, "rmse": result["rmse"]}, indent=2))
     plot(result, out / "learned_curves.png")
     print(table)

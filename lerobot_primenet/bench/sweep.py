@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from ..common.provenance import provenance
+
 
 @dataclass
 class Benchmark:
@@ -228,17 +230,6 @@ def expert_return(task: str) -> float | None:
     return json.loads(shipped[task].with_suffix(".json").read_text()).get("eval_return_mean")
 
 
-def provenance(cfg_path: str | Path | None) -> dict:
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
-    return {
-        "command": f"python -m lerobot_primenet.bench.sweep {cfg_path}",
-        "commit": commit,
-        "date": time.strftime("%Y-%m-%d"),
-    }
-
-
 def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     """Mean ± std over seeds per benchmark and method; writes table.md, results.json, returns.png."""
     table: dict = {}
@@ -263,7 +254,7 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
             table.setdefault(bench.name, {})[method.name] = entry
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    meta = provenance(cfg_path)
+    meta = provenance(f"python -m lerobot_primenet.bench.sweep {cfg_path}", [])
     (out / "results.json").write_text(json.dumps({**meta, "config": asdict(cfg), "results": table}, indent=2))
     (out / "table.md").write_text(
         render_table(cfg, table) + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
