@@ -55,3 +55,37 @@ def test_shipped_expert_beats_random_play(task):
 def test_unknown_shipped_expert_is_a_clear_error():
     with pytest.raises(ValueError, match="No shipped expert for 'Nope-v0'"):
         Expert.shipped("Nope-v0")
+
+
+def test_expert_training_smoke_resume_and_export(tmp_path):
+    """CleanRL-style smoke run of the training script: a few hundred steps, then a resumed run."""
+    import csv
+    import json
+
+    from lerobot_primenet.experts.train import parse_args, train
+
+    common = [
+        "--env",
+        "Hopper-v5",
+        "--learning-starts",
+        "50",
+        "--eval-every",
+        "100",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "2",
+        "--checkpoint-every",
+        "100",
+        "--run-dir",
+        str(tmp_path / "run"),
+    ]
+    train(parse_args([*common, "--total-steps", "200"]))
+    assert json.loads((tmp_path / "run/state.json").read_text())["steps"] == 200
+    train(parse_args([*common, "--total-steps", "300"]))  # resumes from the 200-step checkpoint
+    rows = list(csv.reader(open(tmp_path / "run/learning_curve.csv")))
+    assert [int(r[0]) for r in rows] == [100, 200, 300]
+    card = json.loads((tmp_path / "run/expert.json").read_text())
+    assert card["eval_episodes"] == 2 and set(card["selected_from"]) == {"final", "best_snapshot"}
+    assert card["steps"] in (100, 200, 300) and (tmp_path / "run/learning_curve.png").exists()
+    Expert.load(tmp_path / "run/expert")(np.zeros(11, dtype=np.float32))

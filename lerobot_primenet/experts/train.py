@@ -8,7 +8,9 @@ from it, so a training that outlasts a working session continues in the next one
 ``--eval-every`` steps the deterministic policy is evaluated and a row is appended to
 ``learning_curve.csv`` (plotted to ``learning_curve.png``). At the end the policy weights alone are
 exported as ``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps, seed, wall time,
-20-episode return, actor architecture); ``--ship`` also copies them into the package.
+20-episode return, actor architecture); ``--ship`` also copies them into the package. Because SAC's
+return can drop between evaluations (Hopper), the best-evaluated actor is kept as ``best_expert`` and
+the better of it and the final actor over the 20 held-out episodes is the one exported.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from ..common.cli import parse_dataclass
-from .expert import export_sb3_actor
+from .expert import Expert, export_sb3_actor
 
 SHIPPED = Path(__file__).parent / "shipped"
 ALGOS = {"sac": SAC, "td3": TD3, "ppo": PPO}
@@ -54,15 +56,19 @@ class ExpertArgs:
     )
 
 
-def evaluate(model, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
-    """Mean and std of the deterministic return over ``episodes`` seeded episodes."""
+def evaluate(act, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
+    """Mean and std of the return of ``act`` (an SB3 model, deterministic, or any obs -> action
+    callable such as an exported :class:`Expert`) over ``episodes`` seeded episodes."""
+    if hasattr(act, "predict"):
+        model = act
+        act = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     env = gym.make(env_id)
     returns = []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         done, total = False, 0.0
         while not done:
-            action, _ = model.predict(obs, deterministic=True)
+            action = act(obs)
             obs, reward, terminated, truncated, _ = env.step(action)
             total += float(reward)
             done = terminated or truncated
@@ -79,6 +85,8 @@ class ProgressCheckpointEval(BaseCallback):
         self.args, self.run_dir = args, run_dir
         self.wall_offset, self.start = wall_offset, time.time()
         self.bar: tqdm | None = None
+        best = run_dir / "best_expert.json"
+        self.best = json.loads(best.read_text())["eval5_return_mean"] if best.exists() else -float("inf")
 
     def wall_time(self) -> float:
         return self.wall_offset + time.time() - self.start
@@ -101,6 +109,15 @@ class ProgressCheckpointEval(BaseCallback):
                 csv.writer(f).writerow([step, f"{mean:.2f}", f"{std:.2f}", f"{self.wall_time():.1f}"])
             self.bar.set_postfix(eval_return=f"{mean:.0f}")
             plot_learning_curve(self.run_dir)
+            if mean > self.best:  # SAC on Hopper is unstable: keep the best evaluated actor
+                self.best = mean
+                card = {
+                    "env": self.args.env,
+                    "algo": self.args.algo,
+                    "steps": step,
+                    "eval5_return_mean": mean,
+                }
+                export_sb3_actor(self.model, gym.make(self.args.env), card, self.run_dir / "best_expert")
         if step % self.args.checkpoint_every == 0:
             save_checkpoint(self.model, self.run_dir, step, self.wall_time())
         return True
@@ -173,26 +190,52 @@ def train(args: ExpertArgs) -> Path:
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=False)
         save_checkpoint(model, run_dir, model.num_timesteps, callback.wall_time())
-    mean, std = evaluate(model, args.env, args.final_eval_episodes, seed=20_000)
+    # Candidates: the final actor and the best-evaluated snapshot; the better one over
+    # `final_eval_episodes` held-out seeds is exported (and shipped with --ship).
+    final = export_sb3_actor(
+        model, env, {"env": args.env, "steps": int(model.num_timesteps)}, run_dir / "final_expert"
+    )
+    candidates = {"final": final}
+    if (run_dir / "best_expert.json").exists():
+        candidates["best_snapshot"] = Expert.load(run_dir / "best_expert")
+    scores = {
+        name: evaluate(e, args.env, args.final_eval_episodes, seed=20_000) for name, e in candidates.items()
+    }
+    chosen = max(scores, key=lambda name: scores[name][0])
+    mean, std = scores[chosen]
     card = {
         "env": args.env,
         "algo": args.algo,
-        "steps": int(model.num_timesteps),
+        "steps": int(candidates[chosen].card["steps"]),
         "seed": args.seed,
         "wall_time_s": round(json.loads(state_file.read_text())["wall_time_s"], 1),
         "eval_episodes": args.final_eval_episodes,
         "eval_return_mean": round(mean, 1),
         "eval_return_std": round(std, 1),
+        "selected_from": {
+            name: {"steps": int(candidates[name].card["steps"]), "eval_return_mean": round(m, 1)}
+            for name, (m, _) in scores.items()
+        },
         "hyperparameters": {**asdict(args), "run_dir": str(run_dir)},
         "stable_baselines3": __import__("stable_baselines3").__version__,
     }
-    expert = export_sb3_actor(model, env, card, run_dir / "expert")
-    if args.ship:
-        stem = SHIPPED / args.env
-        export_sb3_actor(model, env, card, stem)
-        print(f"shipped {stem}.safetensors / .json")
-    print(json.dumps(expert.card, indent=2))
+    stems = [run_dir / "expert"] + ([SHIPPED / args.env] if args.ship else [])
+    for stem in stems:
+        save_expert(candidates[chosen], card, stem)
+    print(json.dumps(card, indent=2))
     return run_dir
+
+
+def save_expert(expert: Expert, card: dict, stem: Path) -> None:
+    """Write an expert's actor weights and its card (the architecture stays as exported)."""
+    from safetensors.torch import save_file
+
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    save_file(
+        {k: v.contiguous() for k, v in expert.actor.state_dict().items()},
+        str(stem.with_suffix(".safetensors")),
+    )
+    stem.with_suffix(".json").write_text(json.dumps({**card, "actor": expert.card["actor"]}, indent=2))
 
 
 def parse_args(argv: list[str] | None = None) -> ExpertArgs:
