@@ -26,3 +26,12 @@ def test_readme_results_are_the_committed_result_files():
     import update_readme
 
     assert update_readme.main(["--check"]) == 0, "README.md is out of date: run python eval/update_readme.py"
+
+
+def test_experts_table_matches_the_shipped_cards():
+    from pathlib import Path
+
+    import experts_table
+
+    committed = (Path(__file__).resolve().parents[1] / "eval/results/experts/table.md").read_text()
+    assert experts_table.main() == committed, "run python eval/experts_table.py"
