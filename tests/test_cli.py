@@ -208,3 +208,62 @@ def test_lerobot_train_runs_ddp_with_two_cpu_processes(tmp_path, hopper_pomdp_da
     )
     state = json.loads((tmp_path / "train/checkpoints/last/training_state/training_step.json").read_text())
     assert state["num_processes"] == 2 and state["step"] == 4
+
+
+def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_eval(tmp_path):
+    """PrimeNet with the small-CNN image backbone on a tiny recorded driving dataset (7-frame history
+    of grayscale frames), then one short `lerobot-eval` episode in the `urban_driving` env type."""
+    pytest.importorskip("highway_env")
+    from lerobot_primenet.datasets import expert_actor, record_dataset
+    from lerobot_primenet.envs import UrbanDrivingEnv
+    from lerobot_primenet.experts.driving import DrivingExpert
+
+    record_dataset(
+        UrbanDrivingEnv(traffic="mixed", episode_length=40),
+        expert_actor(DrivingExpert()),
+        "test/drive",
+        tmp_path / "dataset",
+        80,
+        seed=0,
+        action_noise_std=0.4,
+        action_noise_fraction=0.1,
+    )
+    run(
+        [
+            str(BIN / "lerobot-train"),
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--policy.n_obs_steps=7",
+            "--policy.image_backbone=small_cnn",
+            "--dataset.repo_id=test/drive",
+            f"--dataset.root={tmp_path / 'dataset'}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=3",
+            "--batch_size=4",
+            "--save_freq=3",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'train'}",
+        ],
+        cwd=tmp_path,
+    )
+    checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["input_features"]["observation.images.top"]["shape"] == [1, 64, 128]
+    run(
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            "--env.type=urban_driving",
+            "--env.traffic=regular",
+            "--env.episode_length=10",
+            "--eval.n_episodes=1",
+            "--eval.batch_size=1",
+            f"--output_dir={tmp_path / 'eval'}",
+        ],
+        cwd=tmp_path,
+    )
+    overall = json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]
+    assert overall["n_episodes"] == 1 and overall["pc_success"] == 0.0  # 2 s cannot finish a route

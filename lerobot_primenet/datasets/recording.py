@@ -1,7 +1,8 @@
-"""Record rollouts of the ``mujoco_pomdp`` env type into a local LeRobotDataset v3.
+"""Record rollouts of the plugin's env types into a local LeRobotDataset v3.
 
 What is recorded is exactly what the policy will see at evaluation time: the env type's POMDP
-observation (``observation.state``) and the action taken. The env settings used (task, POMDP mode,
+observation (``observation.state``; for ``urban_driving`` one grayscale frame per step,
+``observation.images.top``, the frame history being stacked at load time) and the action taken. The env settings used (task, POMDP mode,
 noise) are written to ``meta/primenet_recording.json`` beside the dataset, so a dataset recorded in
 one POMDP mode is never mistaken for another (:func:`read_recording_info`).
 """
@@ -10,13 +11,18 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
+import PIL.Image
 from lerobot.datasets import LeRobotDataset
+from lerobot.datasets.io_utils import load_stats, write_stats
 from tqdm import tqdm
 
-from ..envs import MujocoPOMDPEnv, make_mujoco_pomdp_env
+from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv, make_mujoco_pomdp_env
+from ..envs.configuration_urban_driving import IMAGE_KEY as URBAN_IMAGE_KEY
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 
 RECORDING_INFO = "meta/primenet_recording.json"
@@ -35,8 +41,120 @@ def expert_actor(expert) -> Actor:
     return lambda obs, info, rng: expert(info["true_observation"])
 
 
+@dataclass
+class DARTNoise:
+    """Perturbation of the *executed* action (DART, Laskey et al. 2017); the recorded label stays clean.
+
+    ``fraction`` = 1 perturbs every step with N(0, std^2) (the MuJoCo setting); ``fraction`` < 1
+    perturbs that share of the steps in bursts of ``burst_steps`` (inclusive range) consecutive steps,
+    so the demonstrations show recoveries from real excursions (the driving setting: 10%).
+    """
+
+    std: float = 0.0
+    fraction: float = 1.0
+    burst_steps: tuple[int, int] = (2, 6)
+
+    def __post_init__(self) -> None:
+        if self.std < 0 or not 0.0 < self.fraction <= 1.0:
+            raise ValueError(
+                f"DART noise needs std >= 0 and 0 < fraction <= 1, got {self.std}, {self.fraction}."
+            )
+        self._left = 0
+
+    def reset(self) -> None:
+        self._left = 0
+
+    def __call__(self, action: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        if self.std == 0:
+            return action
+        if self.fraction < 1.0:
+            if self._left == 0:
+                lo, hi = self.burst_steps
+                start = self.fraction / ((lo + hi) / 2 * (1.0 - self.fraction))  # stationary share = fraction
+                if rng.random() >= start:
+                    return action
+                self._left = int(rng.integers(lo, hi + 1))
+            self._left -= 1
+        return action + rng.normal(0.0, self.std, action.shape)
+
+    def describe(self) -> dict:
+        return {"std": self.std, "fraction": self.fraction, "burst_steps": list(self.burst_steps)}
+
+
+@dataclass
+class _RecordingEnv:
+    """What the recorder needs from an env type: the env, the dataset features and the frame layout."""
+
+    env: gym.Env
+    features: dict
+    to_frame: Callable[[dict], dict]
+    actor_input: Callable[[dict], np.ndarray]
+    task: str
+    settings: dict
+
+
+def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
+    if isinstance(env_cfg, MujocoPOMDPEnv):
+        env = make_mujoco_pomdp_env(
+            env_cfg.task,
+            pomdp=env_cfg.pomdp,
+            velocity_noise_std=env_cfg.velocity_noise_std,
+            episode_length=env_cfg.episode_length,
+            render_mode=None,
+            observation_keys=tuple(env_cfg.observation_keys),
+        )
+        keys = env.observation_keys
+        obs_dim = env.observation_space[keys[0]].shape[0]
+        names = [f"obs_{i}" for i in range(obs_dim)]
+        features = {
+            OBSERVATION_KEYS[k]: {"dtype": "float32", "shape": (obs_dim,), "names": names} for k in keys
+        }
+        features["action"] = _action_feature([f"act_{i}" for i in range(env.action_space.shape[0])])
+        settings = {
+            "task": env_cfg.task,
+            "pomdp": env_cfg.pomdp,
+            "velocity_noise_std": env_cfg.velocity_noise_std,
+            "observation_keys": list(keys),
+        }
+        return _RecordingEnv(
+            env,
+            features,
+            lambda obs: {OBSERVATION_KEYS[k]: obs[k] for k in keys},
+            lambda obs: obs[keys[0]],
+            f"{env_cfg.task} ({env_cfg.pomdp})",
+            settings,
+        )
+    if isinstance(env_cfg, UrbanDrivingEnv):
+        env = env_cfg.make(render_mode=None)
+        h, w = env_cfg.frame_height, env_cfg.frame_width
+        features = {
+            URBAN_IMAGE_KEY: {
+                "dtype": "video" if use_videos else "image",
+                "shape": (h, w, 1),
+                "names": ["height", "width", "channels"],
+            },
+            "action": _action_feature(["steer", "accel"]),
+        }
+        # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
+        return _RecordingEnv(
+            env,
+            features,
+            lambda obs: {URBAN_IMAGE_KEY: PIL.Image.fromarray(obs["pixels"]["top"][..., 0], mode="L")},
+            lambda obs: obs["pixels"]["top"],
+            env.unwrapped.task_description,
+            {"task": env_cfg.task, **env_cfg.env_options, "storage": features[URBAN_IMAGE_KEY]["dtype"]},
+        )
+    raise TypeError(
+        f"Cannot record env type {getattr(env_cfg, 'type', env_cfg)!r}: use mujoco_pomdp or urban_driving."
+    )
+
+
+def _action_feature(names: list[str]) -> dict:
+    return {"dtype": "float32", "shape": (len(names),), "names": names}
+
+
 def record_dataset(
-    env_cfg: MujocoPOMDPEnv,
+    env_cfg: MujocoPOMDPEnv | UrbanDrivingEnv,
     actor: Actor | None,
     repo_id: str,
     root: str | Path,
@@ -44,12 +162,14 @@ def record_dataset(
     seed: int = 0,
     actor_name: str = "random",
     action_noise_std: float = 0.0,
+    action_noise_fraction: float = 1.0,
+    use_videos: bool = False,
 ) -> LeRobotDataset:
     """Roll out ``actor`` in ``env_cfg`` until ``num_frames`` transitions are recorded.
 
-    ``action_noise_std`` > 0 perturbs the *executed* action with Gaussian noise (DART, Laskey et al.
-    2017) while the recorded label stays the actor's clean action, so the data covers the states a
-    slightly-off learner reaches.
+    ``action_noise_std`` > 0 perturbs the *executed* action (:class:`DARTNoise`; every step, or the
+    share ``action_noise_fraction`` of steps in bursts) while the recorded label stays the actor's
+    clean action, so the data covers the states a slightly-off learner reaches.
 
     Episode ``i`` is reset with seed ``seed + i``; the last episode is cut at ``num_frames``. ``root``
     must not exist yet: a recording never overwrites a dataset. Returns the dataset reopened from disk.
@@ -59,47 +179,25 @@ def record_dataset(
         raise FileExistsError(f"{root} already exists; choose a new dataset root (nothing was overwritten).")
     if num_frames <= 0:
         raise ValueError(f"num_frames must be positive, got {num_frames}.")
-    env = make_mujoco_pomdp_env(
-        env_cfg.task,
-        pomdp=env_cfg.pomdp,
-        velocity_noise_std=env_cfg.velocity_noise_std,
-        episode_length=env_cfg.episode_length,
-        render_mode=None,
-        observation_keys=tuple(env_cfg.observation_keys),
-    )
-    env_key = env.observation_keys[0]
-    obs_dim = env.observation_space[env_key].shape[0]
-    action_dim = env.action_space.shape[0]
+    noise = DARTNoise(action_noise_std, action_noise_fraction)
+    rec = _recording_env(env_cfg, use_videos)
+    env = rec.env
     if actor is None:
         actor = random_actor(env.action_space.low, env.action_space.high)
-    names = [f"obs_{i}" for i in range(obs_dim)]
-    features = {
-        OBSERVATION_KEYS[k]: {"dtype": "float32", "shape": (obs_dim,), "names": names}
-        for k in env.observation_keys
-    }
-    features["action"] = {
-        "dtype": "float32",
-        "shape": (action_dim,),
-        "names": [f"act_{i}" for i in range(action_dim)],
-    }
     dataset = LeRobotDataset.create(
-        repo_id=repo_id, fps=env_cfg.fps, features=features, root=root, use_videos=False
+        repo_id=repo_id, fps=env_cfg.fps, features=rec.features, root=root, use_videos=use_videos
     )
-    task = f"{env_cfg.task} ({env_cfg.pomdp})"
     rng = np.random.default_rng(seed)
     recorded, episode = 0, 0
     with tqdm(total=num_frames, desc=f"recording {repo_id}", unit="frame") as progress:
         while recorded < num_frames:
             obs, info = env.reset(seed=seed + episode)
+            noise.reset()
             done = False
             while not done and recorded < num_frames:
-                action = np.asarray(actor(obs[env_key], info, rng), dtype=np.float32)
-                frame = {OBSERVATION_KEYS[k]: obs[k] for k in env.observation_keys}
-                dataset.add_frame({**frame, "action": action, "task": task})
-                executed = action
-                if action_noise_std > 0:
-                    noise = rng.normal(0.0, action_noise_std, action.shape)
-                    executed = np.clip(action + noise, env.action_space.low, env.action_space.high)
+                action = np.asarray(actor(rec.actor_input(obs), info, rng), dtype=np.float32)
+                dataset.add_frame({**rec.to_frame(obs), "action": action, "task": rec.task})
+                executed = np.clip(noise(action, rng), env.action_space.low, env.action_space.high)
                 obs, _, terminated, truncated, info = env.step(executed.astype(np.float32))
                 done = terminated or truncated
                 recorded += 1
@@ -108,21 +206,35 @@ def record_dataset(
             episode += 1
     dataset.finalize()
     env.close()
+    _single_channel_image_stats(root, rec.features)
     info = {
         "env_type": env_cfg.type,
-        "task": env_cfg.task,
-        "pomdp": env_cfg.pomdp,
-        "velocity_noise_std": env_cfg.velocity_noise_std,
-        "observation_keys": list(env.observation_keys),
+        **rec.settings,
         "observation": "as seen by the policy (POMDP applied at recording time)",
         "actor": actor_name,
         "dart_action_noise_std": action_noise_std,
+        "dart_action_noise": noise.describe(),
         "seed": seed,
         "num_frames": recorded,
         "num_episodes": episode,
     }
     (root / RECORDING_INFO).write_text(json.dumps(info, indent=2))
     return LeRobotDataset(repo_id, root=root)  # reopened read-only, with its episode index loaded
+
+
+def _single_channel_image_stats(root: Path, features: dict) -> None:
+    """LeRobot computes image stats on frames converted to RGB, i.e. (3, 1, 1) even for grayscale; a
+    (1, H, W) frame normalised with them would broadcast to 3 channels. The 3 channels of a grayscale
+    frame are equal, so keep the first."""
+    gray = [k for k, f in features.items() if f["dtype"] in ("image", "video") and f["shape"][-1] == 1]
+    if not gray:
+        return
+    stats = load_stats(root)
+    for key in gray:
+        for name, value in stats.get(key, {}).items():
+            if value.ndim == 3 and value.shape[0] == 3:
+                stats[key][name] = value[:1]
+    write_stats(stats, root)
 
 
 def read_recording_info(root: str | Path) -> dict:

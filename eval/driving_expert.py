@@ -1,0 +1,119 @@
+"""The urban driving env and its privileged expert, measured: success per traffic level over seeded
+routes, with and without DART noise, and env steps/s with the observation frame rendered.
+
+    python eval/driving_expert.py                     # 100 routes per level and noise setting
+    python eval/driving_expert.py --episodes 10       # quicker
+
+Writes eval/results/driving_expert/{table.md,results.json}. Routes use seeds 10_000 + i (the
+recorder uses seeds from 0), so these are held-out routes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.datasets.recording import DARTNoise
+from lerobot_primenet.envs.urban_driving import TRAFFIC_LEVELS, make_urban_driving_env
+from lerobot_primenet.experts.driving import DrivingExpert
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_NOISE = {"std": 0.4, "fraction": 0.1}
+
+
+def run_level(traffic: str, light_mode: str, episodes: int, noise: DARTNoise | None, seed: int) -> dict:
+    env = make_urban_driving_env(traffic=traffic, light_mode=light_mode, render_mode=None)
+    expert, rng = DrivingExpert(), np.random.default_rng(seed)
+    outcomes, stops, violations, progress, steps, env_time = Counter(), [], 0, [], 0, 0.0
+    for i in tqdm(range(episodes), desc=f"{traffic} {'noisy' if noise else 'clean'}", leave=False):
+        obs, info = env.reset(seed=10_000 + i)
+        if noise:
+            noise.reset()
+        done = False
+        while not done:
+            action = expert(info["true_observation"])
+            if noise:
+                action = np.clip(noise(action, rng), -1, 1)
+            start = time.perf_counter()
+            obs, _, terminated, truncated, info = env.step(action)
+            env_time += time.perf_counter() - start
+            steps += 1
+            done = terminated or truncated
+        outcomes[info["outcome"]] += 1
+        stops.append(info["stops"])
+        violations += info["red_light_violations"]
+        progress.append(info["progress"])
+    env.close()
+    return {
+        "episodes": episodes,
+        "success_pct": 100.0 * outcomes["success"] / episodes,
+        "outcomes": dict(outcomes),
+        "stops_per_route": float(np.mean(stops)),
+        "red_light_violations": violations,
+        "progress_pct": float(np.mean(progress)),
+        "steps_per_route": steps / episodes,
+        "env_steps_per_s": steps / env_time,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--light-mode", default="approach", choices=["approach", "fixed_cycle"])
+    parser.add_argument("--noise-std", type=float, default=DEFAULT_NOISE["std"])
+    parser.add_argument("--noise-fraction", type=float, default=DEFAULT_NOISE["fraction"])
+    parser.add_argument("--out", type=Path, default=ROOT / "eval/results/driving_expert")
+    args = parser.parse_args(argv)
+    rows = {}
+    for traffic in TRAFFIC_LEVELS:
+        for noisy in (False, True):
+            noise = DARTNoise(args.noise_std, args.noise_fraction) if noisy else None
+            rows[f"{traffic}/{'noisy' if noisy else 'clean'}"] = run_level(
+                traffic, args.light_mode, args.episodes, noise, seed=0
+            )
+    lines = [
+        f"Privileged expert on the urban corridor ({args.light_mode} lights), {args.episodes} held-out routes "
+        f"per row; noisy = DART bursts on {args.noise_fraction:.0%} of steps, std {args.noise_std}.",
+        "",
+        "| traffic | noise | success % | outcomes | stops / route | red-light violations | progress % | steps / route | env steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, r in rows.items():
+        traffic, noise = key.split("/")
+        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
+        lines.append(
+            f"| {traffic} | {noise} | {r['success_pct']:.0f} | {outcomes} | {r['stops_per_route']:.2f} | "
+            f"{r['red_light_violations']} | {r['progress_pct']:.1f} | {r['steps_per_route']:.0f} | {r['env_steps_per_s']:.0f} |"
+        )
+    prov = provenance("python eval/driving_expert.py", argv)
+    lines += [
+        "",
+        "env steps/s: time inside env.step (3 simulation steps + the 64x128 observation frame), one core,",
+        "while other jobs shared the machine.",
+        "",
+        f"Command: `{prov['command']}`, commit {prov['commit']}, {prov['date']}.",
+    ]
+    args.out.mkdir(parents=True, exist_ok=True)
+    result = {
+        "rows": rows,
+        "light_mode": args.light_mode,
+        "noise": vars(args) | {"out": str(args.out)},
+        **prov,
+    }
+    (args.out / "results.json").write_text(json.dumps(result, indent=2))
+    (args.out / "table.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,114 @@
+"""LeRobot env type ``urban_driving``: ``--env.type=urban_driving --env.traffic=dense``.
+
+The signalised corridor of :mod:`.urban_driving` (highway-env), observed as one grayscale top-down
+frame per step (``observation.images.top``, 1 x H x W); the policy's ``n_obs_steps`` makes the
+paper's frame stack. highway-env is imported only when an env is built, so the plugin (and this
+config) loads without it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs import FeatureType, PolicyFeature
+from lerobot.envs import EnvConfig
+from lerobot.utils.constants import ACTION, OBS_IMAGES
+
+GYM_ID = "lerobot_primenet/UrbanDriving-v0"
+TRAFFIC_CHOICES = ("empty", "regular", "dense", "mixed")
+LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
+IMAGE_KEY = f"{OBS_IMAGES}.top"
+
+
+@EnvConfig.register_subclass("urban_driving")
+@dataclass
+class UrbanDrivingEnv(EnvConfig):
+    """Image-based urban driving, the CARLA NoCrash stand-in (see :mod:`lerobot_primenet.envs.urban_driving`).
+
+    Attributes:
+        traffic: ``empty`` / ``regular`` / ``dense`` (NoCrash's traffic levels), or ``mixed`` (one level
+            drawn per episode; the default for recording demonstrations).
+        light_mode: ``approach`` (lights turn amber/red as the ego approaches: real stops and restarts in
+            every route) or ``fixed_cycle``.
+        fps: control rate; must divide the 15 Hz simulation.
+        episode_length: route time limit in steps (``time_limit_s`` x fps).
+        frame_height / frame_width: the observed frame [px]; ``scaling`` [px/m] sets how far ahead it sees.
+        render_scale: videos are this many times the frame size, in colour.
+    """
+
+    task: str | None = "UrbanCorridor"
+    traffic: str = "regular"
+    light_mode: str = "approach"
+    fps: int = 5
+    episode_length: int = 600
+    frame_height: int = 64
+    frame_width: int = 128
+    scaling: float = 2.5
+    render_scale: int = 3
+    features: dict[str, PolicyFeature] = field(default_factory=dict)
+    features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "pixels/top": IMAGE_KEY})
+
+    def __post_init__(self) -> None:
+        if self.traffic not in TRAFFIC_CHOICES:
+            raise ValueError(
+                f"Unknown `env.traffic` {self.traffic!r}; choose one of {list(TRAFFIC_CHOICES)}."
+            )
+        if self.light_mode not in LIGHT_MODE_CHOICES:
+            raise ValueError(
+                f"Unknown `env.light_mode` {self.light_mode!r}; choose one of {list(LIGHT_MODE_CHOICES)}."
+            )
+        if self.fps <= 0 or 15 % self.fps:
+            raise ValueError(f"`env.fps` must divide the 15 Hz simulation (1, 3, 5 or 15), got {self.fps}.")
+        if self.episode_length <= 0:
+            raise ValueError(f"`env.episode_length` must be positive, got {self.episode_length}.")
+        self.features = {
+            ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(2,)),
+            "pixels/top": PolicyFeature(
+                type=FeatureType.VISUAL, shape=(self.frame_height, self.frame_width, 1)
+            ),
+        }
+        register_gym_env()
+
+    @property
+    def gym_id(self) -> str:
+        return GYM_ID
+
+    @property
+    def env_options(self) -> dict:
+        """The highway-env config of the corridor (see ``UrbanCorridorEnv.default_config``)."""
+        return {
+            "traffic": self.traffic,
+            "light_mode": self.light_mode,
+            "policy_frequency": self.fps,
+            "time_limit_s": self.episode_length / self.fps,
+            "frame_height": self.frame_height,
+            "frame_width": self.frame_width,
+            "scaling": self.scaling,
+            "render_scale": self.render_scale,
+        }
+
+    @property
+    def gym_kwargs(self) -> dict:
+        return self.env_options
+
+    @property
+    def max_episode_steps(self) -> int:
+        return self.episode_length
+
+    def make(self, render_mode: str | None = "rgb_array"):
+        """Build one env with these settings (what ``lerobot-eval`` builds through ``gym.make``)."""
+        from .urban_driving import make_urban_driving_env
+
+        return make_urban_driving_env(render_mode=render_mode, **self.env_options)
+
+
+def register_gym_env() -> None:
+    """Register the gym id by entry-point string, so highway-env is imported only when an env is made."""
+    import gymnasium as gym
+
+    if GYM_ID not in gym.registry:
+        gym.register(
+            id=GYM_ID,
+            entry_point="lerobot_primenet.envs.urban_driving:make_urban_driving_env",
+            disable_env_checker=True,
+        )

@@ -1,0 +1,395 @@
+"""Image-based urban driving (the paper's CARLA NoCrash setting) as a highway-env environment.
+
+:class:`UrbanCorridorEnv` is a small ``highway_env.envs.common.abstract.AbstractEnv`` subclass: the
+signalised corridor of :mod:`.urban_corridor`, driven with a continuous action ``[steer, accel]`` in
+``[-1, 1]`` (negative accel = brake; the car never reverses), observed as ONE top-down grayscale frame
+per step, ``{"pixels": {"top": uint8 (H, W, 1)}}`` -- LeRobot's ``preprocess_observation`` turns it
+into ``observation.images.top`` (B, 1, H, W). The paper's 7-frame input is the policy's history
+(``n_obs_steps=7``), stacked at load time by delta timestamps and at evaluation by the policy's queue,
+so nothing is stacked inside the env (and no stack starts black at reset).
+
+No speed anywhere in the observation: the frame is drawn from positions only (the ego's tyres are not
+drawn at its steering angle; headings under 2 degrees are drawn straight, as highway-env does).
+
+Per-episode metrics in ``info`` (as CARLA NoCrash): ``is_success`` (route end reached), ``collision``,
+``off_road``, ``timeout`` (route time limit or standing still too long), ``progress`` (% of the route),
+``red_light_violations``, ``stops``; ``info["true_observation"]`` is the privileged state the expert
+reads (layout :data:`PRIVILEGED_FEATURES`), never shown to the policy.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pygame
+from highway_env.envs.common.abstract import AbstractEnv
+from highway_env.envs.common.observation import ObservationType
+from highway_env.road.graphics import RoadGraphics, WorldSurface
+from highway_env.road.road import RoadNetwork
+
+from .urban_corridor import (
+    GREEN,
+    LANE_WIDTH,
+    LIGHT_NAMES,
+    RED,
+    CorridorRoad,
+    EgoVehicle,
+    SignalAwareIDMVehicle,
+    TrafficLight,
+)
+
+TRAFFIC_LEVELS = ("empty", "regular", "dense")
+LIGHT_MODES = ("approach", "fixed_cycle")
+# mean spacing [m] between spawned cars on each lane, per traffic level
+TRAFFIC_SPACING = {"empty": None, "regular": 45.0, "dense": 22.0}
+
+# actuators: action in [-1, 1] -> physical command
+MAX_STEERING = 0.3  # [rad]
+MAX_ACCELERATION = 3.0  # [m/s^2] at accel = +1
+MAX_BRAKING = 6.0  # [m/s^2] at accel = -1
+
+PRIVILEGED_FEATURES = (
+    "speed",  # [m/s]
+    "lateral_offset",  # [m] from the nearest lane centre (+y)
+    "heading",  # [rad]
+    "leader_gap",  # [m] bumper to bumper to the car ahead in the ego lane (capped at SENSOR_RANGE)
+    "leader_speed",  # [m/s] (the ego's speed when there is none)
+    "stop_line_distance",  # [m] front bumper to the next stop line (capped at SENSOR_RANGE)
+    "light_state",  # 0 green, 1 amber, 2 red (of that next light; 0 when none)
+    "progress",  # share of the route driven, in [0, 1]
+)
+SENSOR_RANGE = 100.0
+
+LIGHT_COLOURS = {0: (0, 255, 0), 1: (255, 190, 0), 2: (255, 0, 0)}  # luminance 150 / 188 / 76
+EGO_COLOUR = (50, 200, 0)  # luminance 132; traffic is highway-env's blue (176), the road grey (100)
+LUMINANCE = np.array([0.2989, 0.5870, 0.1140])
+
+
+class _FrameObservation(ObservationType):
+    """The env's observation: one top-down grayscale frame, LeRobot-style ``{"pixels": {"top": ...}}``."""
+
+    def space(self) -> gym.spaces.Space:
+        h, w = self.env.frame_shape
+        frame = gym.spaces.Box(0, 255, shape=(h, w, 1), dtype=np.uint8)
+        return gym.spaces.Dict({"pixels": gym.spaces.Dict({"top": frame})})
+
+    def observe(self) -> dict:
+        return {"pixels": {"top": self.env.render_frame()[..., None]}}
+
+
+class UrbanCorridorEnv(AbstractEnv):
+    """The signalised corridor (see the module docstring). Options go in highway-env's config dict."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    @classmethod
+    def default_config(cls) -> dict:
+        config = super().default_config()
+        config.update(
+            {
+                "traffic": "regular",  # empty / regular / dense, or "mixed": one drawn per episode
+                "light_mode": "approach",  # or fixed_cycle
+                "route_length": 500.0,  # [m]
+                "lanes": 2,
+                "speed_limit": 12.0,  # [m/s]
+                "lights": 3,
+                "light_turn_probability": 0.85,  # approach mode: share of lights that turn red
+                "trigger_distance": (25.0, 40.0),  # [m] approach mode, sampled per light
+                "amber_s": 2.0,
+                "red_s": (4.0, 8.0),  # sampled per light
+                "green_s": 10.0,  # fixed_cycle mode
+                "policy_frequency": 5,  # [Hz] = the dataset fps
+                "simulation_frequency": 15,  # [Hz]
+                "time_limit_s": 120.0,  # route time limit
+                "standstill_limit_s": 20.0,  # standing still longer than this is a timeout
+                "frame_width": 128,  # [px] along the road
+                "frame_height": 64,  # [px] across it
+                "scaling": 2.5,  # [px/m]: 51 m of road in view, ~47 m ahead of the ego
+                "ego_position": 0.07,  # the ego's place along the frame (0 = rear edge)
+                "render_scale": 3,  # env.render() (videos) is this many times the frame size, in colour
+            }
+        )
+        return config
+
+    def __init__(self, config: dict | None = None, render_mode: str | None = "rgb_array") -> None:
+        self._surfaces: dict[tuple[int, int], WorldSurface] = {}
+        self._check_config({**self.default_config(), **(config or {})})
+        super().__init__(config, render_mode)
+
+    @staticmethod
+    def _check_config(c: dict) -> None:
+        if c["traffic"] not in (*TRAFFIC_LEVELS, "mixed"):
+            raise ValueError(
+                f"Unknown traffic level {c['traffic']!r}; choose one of {[*TRAFFIC_LEVELS, 'mixed']}."
+            )
+        if c["light_mode"] not in LIGHT_MODES:
+            raise ValueError(f"Unknown light_mode {c['light_mode']!r}; choose one of {list(LIGHT_MODES)}.")
+        if c["simulation_frequency"] % c["policy_frequency"]:
+            raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
+
+    # --- spaces ------------------------------------------------------------------------------------
+    @property
+    def frame_shape(self) -> tuple[int, int]:
+        return int(self.config["frame_height"]), int(self.config["frame_width"])
+
+    def define_spaces(self) -> None:
+        self.observation_type = _FrameObservation(self)
+        self.observation_space = self.observation_type.space()
+        self.action_type = None
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+    def update_metadata(self, video_real_time_ratio: int = 1) -> None:
+        self.metadata = {**self.metadata, "render_fps": int(self.config["policy_frequency"])}
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(round(self.config["time_limit_s"] * self.config["policy_frequency"]))
+
+    # --- scene ---------------------------------------------------------------------------------------
+    def _reset(self) -> None:
+        c, rng = self.config, self.np_random
+        self.traffic_level = c["traffic"] if c["traffic"] != "mixed" else str(rng.choice(TRAFFIC_LEVELS))
+        length = float(c["route_length"])
+        network = RoadNetwork.straight_road_network(
+            lanes=c["lanes"], length=length + 60.0, speed_limit=c["speed_limit"]
+        )
+        self.road = CorridorRoad(
+            network=network,
+            np_random=np.random.RandomState(int(rng.integers(2**31))),
+            lights=self._make_lights(length, rng),
+            route_length=length,
+        )
+        ego_lane = int(rng.integers(c["lanes"]))
+        lane = network.get_lane(("0", "1", ego_lane))
+        self.start_x = 10.0
+        ego = EgoVehicle(self.road, lane.position(self.start_x, 0.0), heading=0.0, speed=0.0)
+        ego.color = EGO_COLOUR
+        self.road.vehicles.append(ego)
+        self.road.ego = ego
+        self.vehicle = ego
+        self._spawn_traffic(ego, rng)
+        self.sim_time = 0.0
+        self.standstill_s = 0.0
+        self.red_light_violations = 0
+        self.stops = 0
+        self._moving = False
+        self.outcome: str | None = None
+
+    def _make_lights(self, length: float, rng: np.random.Generator) -> list[TrafficLight]:
+        c = self.config
+        n = int(c["lights"])
+        first, last = 120.0, length - 80.0
+        xs = np.linspace(first, last, n) if n > 1 else np.array([(first + last) / 2])[:n]
+        lights = []
+        for x in xs:
+            red = float(rng.uniform(*c["red_s"]))
+            lights.append(
+                TrafficLight(
+                    x=float(x + rng.uniform(-15, 15)),
+                    mode=c["light_mode"],
+                    turns=bool(rng.random() < c["light_turn_probability"]),
+                    trigger_distance=float(rng.uniform(*c["trigger_distance"])),
+                    amber_s=float(c["amber_s"]),
+                    red_s=red,
+                    green_s=float(c["green_s"]),
+                    phase_s=float(rng.uniform(0, c["green_s"] + c["amber_s"] + red)),
+                )
+            )
+        return lights
+
+    def _spawn_traffic(self, ego: EgoVehicle, rng: np.random.Generator) -> None:
+        spacing = TRAFFIC_SPACING[self.traffic_level]
+        if spacing is None:
+            return
+        limit = float(self.config["speed_limit"])
+        for lane_id in range(self.config["lanes"]):
+            lane = self.road.network.get_lane(("0", "1", lane_id))
+            x = ego.position[0] - 50.0 + rng.uniform(0, spacing)
+            while x < self.config["route_length"]:
+                clear = lane_id != ego.lane_index[2] or not (
+                    ego.position[0] - 30.0 < x < ego.position[0] + 15.0
+                )
+                if clear:
+                    speed = limit * rng.uniform(0.6, 0.95)
+                    car = SignalAwareIDMVehicle(
+                        self.road,
+                        lane.position(x, 0.0),
+                        heading=0.0,
+                        speed=speed,
+                        target_speed=limit * rng.uniform(0.8, 1.0),
+                    )
+                    self.road.vehicles.append(car)
+                x += spacing * rng.uniform(0.7, 1.3)
+
+    # --- dynamics -------------------------------------------------------------------------------------
+    def step(self, action):
+        if self.road is None or self.outcome is not None:
+            raise RuntimeError("Call reset() before step() (the episode has ended).")
+        action = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        steer = float(action[0]) * MAX_STEERING
+        accel = float(action[1]) * (MAX_ACCELERATION if action[1] >= 0 else MAX_BRAKING)
+        x_before = self.vehicle.position[0]
+        self._simulate({"steering": steer, "acceleration": accel})
+        self.time += 1.0 / self.config["policy_frequency"]
+        obs = self.observation_type.observe()
+        terminated, truncated = self._outcome()
+        reward = (self.vehicle.position[0] - x_before) / (self.config["route_length"] - self.start_x)
+        if self.outcome in ("collision", "off_road"):
+            reward -= 1.0
+        return obs, float(reward), terminated, truncated, self._info(obs, action)
+
+    def _simulate(self, action: dict | None = None) -> None:
+        frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
+        dt = 1.0 / self.config["simulation_frequency"]
+        ego = self.vehicle
+        for _ in range(frames):
+            ego.act(dict(action))
+            self.road.act()
+            front_before = ego.position[0] + ego.LENGTH / 2
+            self.road.step(dt)
+            self.steps += 1
+            self.sim_time += dt
+            front = ego.position[0] + ego.LENGTH / 2
+            for light in self.road.lights:
+                if front_before < light.x <= front and light.state == RED:
+                    self.red_light_violations += 1
+                light.update(self.sim_time, front)
+            if ego.speed < 0.1:
+                self.standstill_s += dt
+                if self._moving:
+                    self.stops += 1
+                self._moving = False
+            else:
+                self.standstill_s = 0.0
+                self._moving = self._moving or ego.speed > 1.0
+
+    def _outcome(self) -> tuple[bool, bool]:
+        ego = self.vehicle
+        if ego.position[0] >= self.config["route_length"]:
+            self.outcome = "success"
+        elif ego.crashed:
+            self.outcome = "collision"
+        elif not ego.lane.on_lane(ego.position):
+            self.outcome = "off_road"
+        elif self.standstill_s > self.config["standstill_limit_s"] + 1e-6:
+            self.outcome = "timeout_standstill"
+        elif self.time >= self.config["time_limit_s"] - 1e-9:
+            self.outcome = "timeout_route"
+        terminated = self.outcome in ("success", "collision", "off_road")
+        truncated = self.outcome is not None and self.outcome.startswith("timeout")
+        return terminated, truncated
+
+    def _is_terminated(self) -> bool:
+        return self.outcome in ("success", "collision", "off_road")
+
+    def _is_truncated(self) -> bool:
+        return self.outcome is not None and self.outcome.startswith("timeout")
+
+    def _reward(self, action) -> float:
+        return 0.0
+
+    # --- info ----------------------------------------------------------------------------------------
+    def privileged_state(self) -> np.ndarray:
+        """What the privileged expert reads (layout :data:`PRIVILEGED_FEATURES`); never observed."""
+        ego, road = self.vehicle, self.road
+        lane = ego.lane
+        lateral = float(lane.local_coordinates(ego.position)[1])
+        leader, _ = road.neighbour_vehicles(ego, ego.lane_index)
+        gap, leader_speed = SENSOR_RANGE, ego.speed
+        if leader is not None:
+            gap = min(SENSOR_RANGE, leader.position[0] - ego.position[0] - (leader.LENGTH + ego.LENGTH) / 2)
+            leader_speed = leader.speed
+        front = ego.position[0] + ego.LENGTH / 2
+        light = road.next_light(front)
+        stop_distance = SENSOR_RANGE if light is None else min(SENSOR_RANGE, light.x - front)
+        state = GREEN if light is None else light.state
+        progress = self.progress()
+        return np.array(
+            [ego.speed, lateral, ego.heading, gap, leader_speed, stop_distance, state, progress],
+            dtype=np.float32,
+        )
+
+    def progress(self) -> float:
+        """Share of the route driven, from the start position to the route end, in [0, 1]."""
+        done = (self.vehicle.position[0] - self.start_x) / (self.config["route_length"] - self.start_x)
+        return float(min(1.0, max(0.0, done)))
+
+    def _info(self, obs, action=None) -> dict:
+        progress = 100.0 * self.progress()
+        return {
+            "true_observation": self.privileged_state(),
+            "is_success": self.outcome == "success",
+            "collision": self.outcome == "collision",
+            "off_road": self.outcome == "off_road",
+            "timeout": bool(self.outcome and self.outcome.startswith("timeout")),
+            "outcome": self.outcome or "running",
+            "progress": progress,
+            "red_light_violations": self.red_light_violations,
+            "stops": self.stops,
+            "traffic": self.traffic_level,
+            "lights": [LIGHT_NAMES[light.state] for light in self.road.lights],
+        }
+
+    # --- rendering -------------------------------------------------------------------------------------
+    def _draw(self, size: tuple[int, int], scaling: float) -> WorldSurface:
+        """Draw the scene around the ego onto a (cached) highway-env world surface of ``size`` (W, H)."""
+        surface = self._surfaces.get(size)
+        if surface is None:
+            surface = self._surfaces[size] = WorldSurface(size, 0, pygame.Surface(size))
+        surface.scaling = scaling
+        width_m, height_m = size[0] / scaling, size[1] / scaling
+        road_centre = LANE_WIDTH * (self.config["lanes"] - 1) / 2
+        surface.origin = np.array(
+            [self.vehicle.position[0] - self.config["ego_position"] * width_m, road_centre - height_m / 2]
+        )
+        RoadGraphics.display(self.road, surface)
+        top, bottom = -LANE_WIDTH / 2, LANE_WIDTH * (self.config["lanes"] - 0.5)
+        for light in self.road.lights:
+            x0, y0 = surface.pos2pix(light.x, top)
+            _, y1 = surface.pos2pix(light.x, bottom)
+            pygame.draw.rect(surface, LIGHT_COLOURS[light.state], (x0, y0, max(2, surface.pix(1.5)), y1 - y0))
+        RoadGraphics.display_traffic(self.road, surface, offscreen=True)
+        return surface
+
+    def render_frame(self) -> np.ndarray:
+        """The policy's frame: uint8 grayscale (H, W)."""
+        h, w = self.frame_shape
+        rgb = pygame.surfarray.array3d(self._draw((w, h), self.config["scaling"]))
+        return np.dot(rgb.transpose(1, 0, 2), LUMINANCE).clip(0, 255).astype(np.uint8)
+
+    def render(self) -> np.ndarray:
+        """A larger colour view of the same scene, for videos (``lerobot-eval``)."""
+        h, w = self.frame_shape
+        k = int(self.config["render_scale"])
+        surface = self._draw((w * k, h * k), self.config["scaling"] * k)
+        return np.ascontiguousarray(pygame.surfarray.array3d(surface).transpose(1, 0, 2))
+
+    def close(self) -> None:
+        self._surfaces.clear()
+        super().close()
+
+    # LeRobot's eval asks the (vector) env for these; a missing one kills an AsyncVectorEnv worker.
+    @property
+    def task_description(self) -> str:
+        return f"urban corridor ({self.config['traffic']} traffic, {self.config['light_mode']} lights)"
+
+    @property
+    def task(self) -> str:
+        return self.task_description
+
+    @property
+    def _max_episode_steps(self) -> int:
+        return self.max_episode_steps
+
+
+def make_urban_driving_env(
+    traffic: str = "regular",
+    light_mode: str = "approach",
+    render_mode: str | None = "rgb_array",
+    **config,
+) -> UrbanCorridorEnv:
+    """Build the corridor; any other highway-env style option (see ``default_config``) as a keyword."""
+    unknown = set(config) - set(UrbanCorridorEnv.default_config())
+    if unknown:
+        raise ValueError(f"Unknown urban driving option(s) {sorted(unknown)}.")
+    return UrbanCorridorEnv({"traffic": traffic, "light_mode": light_mode, **config}, render_mode=render_mode)

@@ -1,0 +1,232 @@
+"""The urban driving env type (highway-env), its privileged expert, the driving recorder and the CLI path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("highway_env")
+
+from highway_env.road.road import Road  # noqa: E402
+from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
+
+from lerobot_primenet.datasets import expert_actor, read_recording_info, record_dataset  # noqa: E402
+from lerobot_primenet.datasets.recording import DARTNoise  # noqa: E402
+from lerobot_primenet.envs import UrbanDrivingEnv  # noqa: E402
+from lerobot_primenet.envs.urban_corridor import AMBER, GREEN, RED, should_stop  # noqa: E402
+from lerobot_primenet.envs.urban_driving import (  # noqa: E402
+    PRIVILEGED_FEATURES,
+    TRAFFIC_LEVELS,
+    UrbanCorridorEnv,
+    make_urban_driving_env,
+)
+from lerobot_primenet.experts.driving import DrivingExpert  # noqa: E402
+
+I = {name: i for i, name in enumerate(PRIVILEGED_FEATURES)}  # noqa: E741
+
+
+def rollout(env, seed, policy, steps=None):
+    obs, info = env.reset(seed=seed)
+    frames, infos = [obs["pixels"]["top"].copy()], [info]
+    done, n = False, 0
+    while not done and (steps is None or n < steps):
+        obs, _, terminated, truncated, info = env.step(policy(info))
+        frames.append(obs["pixels"]["top"].copy())
+        infos.append(info)
+        done, n = terminated or truncated, n + 1
+    return np.stack(frames), infos
+
+
+def expert_policy(info):
+    return DrivingExpert()(info["true_observation"])
+
+
+def test_same_seed_same_frames_other_seed_other_scene():
+    env = make_urban_driving_env(traffic="dense")
+    a, _ = rollout(env, 3, expert_policy, steps=40)
+    b, _ = rollout(env, 3, expert_policy, steps=40)
+    c, _ = rollout(env, 4, expert_policy, steps=40)
+    assert a.shape == (41, 64, 128, 1) and a.dtype == np.uint8
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_frames_do_not_show_speed():
+    env = make_urban_driving_env(traffic="regular")
+    env.reset(seed=0)
+    env.vehicle.speed = 0.0
+    slow = env.render_frame()
+    env.vehicle.speed = 11.0
+    fast = env.render_frame()
+    assert env.privileged_state()[I["speed"]] == pytest.approx(11.0)  # the state did change
+    assert np.array_equal(slow, fast)
+
+
+def test_frames_do_not_show_steering_unlike_stock_vehicle():
+    env = make_urban_driving_env(traffic="empty", scaling=8.0)  # large enough that tyres would be pixels
+    env.reset(seed=0)
+
+    def frames_for(vehicle):
+        out = []
+        for steer in (-0.3, 0.3):
+            vehicle.action = {"steering": steer, "acceleration": 0.0}
+            out.append(env.render_frame())
+        return out
+
+    left, right = frames_for(env.vehicle)
+    assert np.array_equal(left, right)
+    stock = Vehicle(env.road, env.vehicle.position.copy(), 0.0, 0.0)  # highway-env draws its tyres steered
+    env.road.vehicles[env.road.vehicles.index(env.vehicle)] = stock
+    env.controlled_vehicles = [stock]
+    left, right = frames_for(stock)
+    assert not np.array_equal(left, right)
+
+
+def test_lights_are_drawn_in_distinct_shades():
+    env = make_urban_driving_env(traffic="empty")
+    env.reset(seed=0)
+    light = env.road.lights[0]
+    env.vehicle.position[0] = light.x - 20.0
+    shades = []
+    for state in (GREEN, AMBER, RED):
+        light.state = state
+        shades.append(env.render_frame())
+    assert not np.array_equal(shades[0], shades[1]) and not np.array_equal(shades[1], shades[2])
+
+
+def test_brake_forever_times_out_and_full_throttle_fails():
+    env = make_urban_driving_env(traffic="empty", standstill_limit_s=3.0)
+    _, infos = rollout(env, 0, lambda info: np.array([0.0, -1.0]))
+    last = infos[-1]
+    assert last["outcome"] == "timeout_standstill" and last["timeout"] and not last["is_success"]
+    assert last["progress"] == pytest.approx(0.0, abs=0.5) and len(infos) - 1 == 16  # 3 s at 5 Hz, then out
+
+    env = make_urban_driving_env(traffic="regular", light_mode="fixed_cycle")
+    failures = 0
+    for seed in range(3):
+        _, infos = rollout(env, seed, lambda info: np.array([0.0, 1.0]))
+        last = infos[-1]
+        assert not last["is_success"] or last["red_light_violations"] > 0
+        failures += last["collision"] or last["red_light_violations"] > 0
+    assert failures == 3
+
+
+def test_route_time_limit_is_a_timeout():
+    env = make_urban_driving_env(traffic="empty", time_limit_s=4.0)
+    _, infos = rollout(env, 0, lambda info: np.array([0.0, 0.2]))
+    assert infos[-1]["outcome"] == "timeout_route" and len(infos) - 1 == 20
+
+
+@pytest.mark.parametrize("traffic", TRAFFIC_LEVELS)
+def test_expert_completes_routes_with_full_stops(traffic):
+    env = make_urban_driving_env(traffic=traffic)
+    stops = 0
+    for seed in range(3):
+        _, infos = rollout(env, 100 + seed, expert_policy)
+        last = infos[-1]
+        assert last["outcome"] == "success" and last["red_light_violations"] == 0, last
+        stops += last["stops"]
+    assert stops >= 3  # real stops and restarts, not a free run
+
+
+def test_expert_holds_the_brake_at_standstill_and_restarts_crisply():
+    expert = DrivingExpert()
+    state = np.zeros(len(PRIVILEGED_FEATURES), dtype=np.float32)
+    state[I["leader_gap"]] = 100.0
+    state[I["stop_line_distance"]] = 1.6
+    state[I["light_state"]] = RED
+    assert expert(state)[1] == -1.0
+    state[I["light_state"]] = GREEN
+    assert expert(state)[1] > 0.6
+    # amber: stop only when it still can
+    assert should_stop(AMBER, 30.0, 12.0, 4.0) and not should_stop(AMBER, 10.0, 12.0, 4.0)
+
+
+def test_vectorised_neighbour_search_matches_highway_env():
+    env = make_urban_driving_env(traffic="dense")
+    env.reset(seed=1)
+    for _ in range(5):
+        env.step(expert_policy({"true_observation": env.privileged_state()}))
+    road = env.road
+    checked = 0
+    for vehicle in road.vehicles:
+        if vehicle.lane_index is None:
+            continue
+        for lane_id in range(env.config["lanes"]):
+            lane_index = (*vehicle.lane_index[:2], lane_id)
+            assert road.neighbour_vehicles(vehicle, lane_index) == Road.neighbour_vehicles(
+                road, vehicle, lane_index
+            )
+            checked += 1
+    assert checked > 20
+
+
+def test_dart_bursts_perturb_the_requested_share_of_steps():
+    noise, rng = DARTNoise(std=0.4, fraction=0.1, burst_steps=(2, 6)), np.random.default_rng(0)
+    zero = np.zeros(2)
+    noisy = np.array([np.any(noise(zero, rng) != 0) for _ in range(20_000)])
+    assert noisy.mean() == pytest.approx(0.1, abs=0.02)
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, noisy.astype(int), 0])))[::2]
+    assert runs.min() >= 2 and np.median(runs) <= 8  # bursts (back-to-back bursts merge)
+    assert np.all(DARTNoise(std=0.4)(zero, rng) != 0)  # fraction 1: every step
+
+
+def test_driving_recording_loads_with_a_frame_history(tmp_path):
+    from lerobot.datasets import LeRobotDataset
+
+    env_cfg = UrbanDrivingEnv(traffic="mixed", episode_length=30)
+    actor = expert_actor(DrivingExpert())
+    record_dataset(
+        env_cfg,
+        actor,
+        "local/drive",
+        tmp_path / "a",
+        70,
+        seed=5,
+        action_noise_std=0.4,
+        action_noise_fraction=0.1,
+    )
+    record_dataset(
+        env_cfg,
+        actor,
+        "local/drive",
+        tmp_path / "b",
+        70,
+        seed=5,
+        action_noise_std=0.4,
+        action_noise_fraction=0.1,
+    )
+    a = LeRobotDataset(
+        "local/drive",
+        root=tmp_path / "a",
+        delta_timestamps={"observation.images.top": [k / 5 for k in range(-6, 1)]},
+    )
+    b = LeRobotDataset("local/drive", root=tmp_path / "b")
+    assert a.fps == 5 and a.num_episodes == 3 and a.num_frames == 70  # 30 + 30 + 10
+    sample = a[31]  # second step of the second episode: five padded frames
+    assert sample["observation.images.top"].shape == (7, 1, 64, 128)
+    assert sample["observation.images.top_is_pad"].tolist() == [True] * 5 + [False] * 2
+    assert a.meta.stats["observation.images.top"]["mean"].shape == (1, 1, 1)
+    for i in (0, 45, 69):
+        assert np.array_equal(
+            a[i]["observation.images.top"][-1].numpy(), b[i]["observation.images.top"].numpy()
+        )
+        assert np.array_equal(a[i]["action"].numpy(), b[i]["action"].numpy())
+    info = read_recording_info(tmp_path / "a")
+    assert info["env_type"] == "urban_driving" and info["dart_action_noise"]["fraction"] == 0.1
+
+
+def test_config_errors_name_the_problem():
+    with pytest.raises(ValueError, match="traffic"):
+        UrbanDrivingEnv(traffic="rush_hour")
+    with pytest.raises(ValueError, match="fps"):
+        UrbanDrivingEnv(fps=4)
+    with pytest.raises(ValueError, match="light_mode"):
+        make_urban_driving_env(light_mode="blinking")
+    with pytest.raises(ValueError, match="Unknown urban driving option"):
+        make_urban_driving_env(lanes_count=3)
+    env = UrbanCorridorEnv({"traffic": "empty"})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.reset(seed=0)
+        env.outcome = "success"
+        env.step(np.zeros(2))
