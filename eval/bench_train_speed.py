@@ -1,12 +1,14 @@
 """Training speed of each policy type relative to vanilla BC, measured in one run.
 
     python eval/bench_train_speed.py [--methods primenet bc] [--steps 300] [--batch-size 64]
+    python eval/bench_train_speed.py --env urban_driving --steps 60   # image models, 7-frame history
 
 Every method is built by LeRobot's own factories (``make_policy`` / ``make_pre_post_processors``) on the
-same recorded Hopper dataset, and trained with its Adam preset on the same pre-collated, preprocessed
+same recorded dataset (Hopper, or driving frames with ``--env urban_driving``), and trained with its Adam preset on the same pre-collated, preprocessed
 batches, so the numbers compare the methods' optimisation steps (forward + backward + Adam), not data
 loading. Methods are timed in interleaved rounds so that background load hits all of them alike.
-Writes ``train_speed.md`` and ``train_speed.json`` to ``--out`` (default ``eval/results``).
+Writes ``train_speed.md`` / ``train_speed.json`` (``train_speed_driving.*`` for driving) to ``--out``
+(default ``eval/results``).
 """
 
 from __future__ import annotations
@@ -47,6 +49,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
     parser.add_argument("--batch-size", type=int, default=64)
     parser.add_argument("--task", default="Hopper-v5")
+    parser.add_argument("--env", default="mujoco_pomdp", choices=["mujoco_pomdp", "urban_driving"])
+    parser.add_argument("--n-obs-steps", type=int, default=None, help="history length (driving: 7)")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("eval/results"))
     args = parser.parse_args(argv)
@@ -55,14 +59,26 @@ def main(argv: list[str] | None = None) -> dict:
 
     from lerobot.datasets import LeRobotDataset
 
-    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.datasets import expert_actor, record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
 
     root = Path(tempfile.mkdtemp()) / "dataset"
-    recorded = record_dataset(MujocoPOMDPEnv(task=args.task), None, "local/speed", root, 2000, seed=0)
+    overrides = {}
+    if args.env == "urban_driving":
+        from lerobot_primenet.envs import UrbanDrivingEnv
+        from lerobot_primenet.experts.driving import DrivingExpert
+
+        args.task = "urban driving (64x128 grayscale frames)"
+        env_cfg, actor, frames = UrbanDrivingEnv(traffic="mixed"), expert_actor(DrivingExpert()), 600
+        overrides["n_obs_steps"] = args.n_obs_steps or 7
+    else:
+        env_cfg, actor, frames = MujocoPOMDPEnv(task=args.task), None, 2000
+        if args.n_obs_steps:
+            overrides["n_obs_steps"] = args.n_obs_steps
+    recorded = record_dataset(env_cfg, actor, "local/speed", root, frames, seed=0)
     runs = {}
     for method in args.methods:
-        policy, preprocessor, optimizer = build(method, recorded, {})
+        policy, preprocessor, optimizer = build(method, recorded, overrides)
         deltas = {
             k: [i / recorded.fps for i in policy.config.observation_delta_indices]
             for k in recorded.meta.features
@@ -112,6 +128,7 @@ def main(argv: list[str] | None = None) -> dict:
     meta = {
         **provenance("python eval/bench_train_speed.py", argv),
         "task": args.task,
+        "overrides": overrides,
         "batch_size": args.batch_size,
         "timed_steps_per_method": total_steps,
         "torch_threads": args.threads,
@@ -127,8 +144,9 @@ def main(argv: list[str] | None = None) -> dict:
         lines.append(f"| {m} | {r['steps_per_s']:.0f} | {r['relative_to_' + base]:.2f} | {r['parameters']} |")
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "train_speed.md").write_text(table)
-    (args.out / "train_speed.json").write_text(json.dumps({**meta, "results": results}, indent=2))
+    stem = "train_speed_driving" if args.env == "urban_driving" else "train_speed"
+    (args.out / f"{stem}.md").write_text(table)
+    (args.out / f"{stem}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
     print(table)
     return results
 

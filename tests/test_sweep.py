@@ -51,3 +51,48 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     cfg = SweepConfig.load(path)
     assert run_command(path, "hopper_po", "bc", 0)[-4:] == ["--run", "hopper_po", "bc", "0"]
     assert cfg.method("bc").policy_type == "bc"
+
+
+def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
+    import pytest
+
+    pytest.importorskip("highway_env")
+    from lerobot_primenet.bench.sweep import sweep
+
+    config = {
+        "out": str(tmp_path / "bench"),
+        "seeds": [0],
+        "steps": 3,
+        "batch_size": 4,
+        "eval_episodes": 2,
+        "eval_batch_size": 2,
+        "benchmarks": [
+            {
+                "name": "driving",
+                "env": "urban_driving",
+                "frames": 40,
+                "episode_length": 10,
+                "demonstrator": "rule",
+                "dart_noise_std": 0.4,
+                "dart_noise_fraction": 0.1,
+                "policy_overrides": {"n_obs_steps": 7},
+                "traffic_levels": ["empty", "dense"],
+            }
+        ],
+        "methods": [{"name": "primenet", "policy_type": "primenet"}],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(config))
+    table = sweep(path, jobs=1)
+    entry = table["driving"]["primenet"]
+    # 2 s routes cannot be finished: every route is a timeout, at both levels
+    assert entry["empty/pc_timeout"]["mean"] == 100.0 and entry["dense/pc_success"]["mean"] == 0.0
+    run = tmp_path / "bench/runs/driving/primenet/seed0"
+    assert (
+        json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["n_obs_steps"]
+        == 7
+    )
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["levels"]["dense"]["n_episodes"] == 2
+    text = (tmp_path / "bench/table.md").read_text()
+    assert "empty success % | timeout % | collision % | progress %" in text and "| primenet |" in text

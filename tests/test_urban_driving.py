@@ -230,3 +230,21 @@ def test_config_errors_name_the_problem():
         env.reset(seed=0)
         env.outcome = "success"
         env.step(np.zeros(2))
+
+
+def test_fast_path_windows_equal_lerobot_dataset_on_grayscale_driving_frames(tmp_path):
+    import torch
+    from lerobot.datasets import LeRobotDataset
+    from test_fast_data import assert_same_batch
+    from torch.utils.data import default_collate
+
+    from lerobot_primenet.fast_data import InMemoryWindows
+
+    record_dataset(
+        UrbanDrivingEnv(episode_length=20), expert_actor(DrivingExpert()), "local/d", tmp_path / "d", 45
+    )
+    deltas = {"observation.images.top": [k / 5 for k in range(-6, 1)], "action": [0.0, 0.2]}
+    reference = LeRobotDataset("local/d", root=tmp_path / "d", delta_timestamps=deltas)
+    fast = InMemoryWindows(LeRobotDataset("local/d", root=tmp_path / "d"), deltas)
+    indices = [0, 3, 19, 20, 21, 44]
+    assert_same_batch(default_collate([reference[i] for i in indices]), fast.batch(torch.tensor(indices)))

@@ -38,12 +38,21 @@ from ..common.provenance import provenance
 @dataclass
 class Benchmark:
     name: str
+    env: str = "mujoco_pomdp"  # or "urban_driving"
     task: str = "Hopper-v5"
     pomdp: str = "positions_only"
     frames: int = 20_000  # demonstration transitions (paper: Hopper 20k, HalfCheetah / Ant 10k)
     episode_length: int | None = None  # evaluation and recording time limit; None = the task's
-    demonstrator: str = "shipped"  # "shipped" expert, or "random" (smoke runs only)
+    demonstrator: str = "shipped"  # "shipped" expert, or "random" (smoke runs only); driving: "rule"
     dart_noise_std: float = 0.0
+    dart_noise_fraction: float = 1.0  # share of noisy steps (driving: 0.1, in bursts)
+    # --policy.<key>=<value> flags given to EVERY method on this benchmark (driving: the 7-frame history)
+    policy_overrides: dict = field(default_factory=dict)
+    traffic_levels: list[str] = field(default_factory=lambda: ["empty", "regular", "dense"])  # driving eval
+
+    @property
+    def driving(self) -> bool:
+        return self.env == "urban_driving"
 
 
 @dataclass
@@ -103,21 +112,28 @@ def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[s
     """Record the benchmark's demonstrations once per set of observation keys (same seed, so the same
     episodes; written to a temporary folder, then moved)."""
     from ..datasets import expert_actor, record_dataset
-    from ..envs import MujocoPOMDPEnv
-    from ..experts.expert import Expert
+    from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
 
     root = dataset_root(cfg, bench, observation_keys)
     if root.exists():
         return root
     tmp = root.with_name(root.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
-    actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.task))
-    env_cfg = MujocoPOMDPEnv(
-        task=bench.task,
-        pomdp=bench.pomdp,
-        episode_length=bench.episode_length,
-        observation_keys=observation_keys,
-    )
+    if bench.driving:
+        from ..experts.driving import DrivingExpert
+
+        actor = None if bench.demonstrator == "random" else expert_actor(DrivingExpert())
+        env_cfg = UrbanDrivingEnv(traffic="mixed", **_episode_length(bench))
+    else:
+        from ..experts.expert import Expert
+
+        actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.task))
+        env_cfg = MujocoPOMDPEnv(
+            task=bench.task,
+            pomdp=bench.pomdp,
+            episode_length=bench.episode_length,
+            observation_keys=observation_keys,
+        )
     record_dataset(
         env_cfg,
         actor,
@@ -127,9 +143,14 @@ def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[s
         seed=0,
         actor_name=bench.demonstrator,
         action_noise_std=bench.dart_noise_std,
+        action_noise_fraction=bench.dart_noise_fraction,
     )
     tmp.rename(root)
     return root
+
+
+def _episode_length(bench: Benchmark) -> dict:
+    return {} if bench.episode_length is None else {"episode_length": bench.episode_length}
 
 
 def run_command(cfg_path: str | Path, bench: str, method: str, seed: int) -> list[str]:
@@ -148,7 +169,7 @@ def run_command(cfg_path: str | Path, bench: str, method: str, seed: int) -> lis
 def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
     """Train one method on one benchmark with one seed (fast path), evaluate it, write metrics.json."""
     from ..envs import MujocoPOMDPEnv
-    from .evaluate import evaluate_checkpoint
+    from .evaluate import evaluate_checkpoint, evaluate_driving
 
     bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
     out = run_dir(cfg, bench_name, method_name, seed)
@@ -189,7 +210,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         f"--output_dir={out / 'train'}",
         *[
             f"--policy.{key}={json.dumps(value) if not isinstance(value, str) else value}"
-            for key, value in method.overrides.items()
+            for key, value in {**bench.policy_overrides, **method.overrides}.items()
         ],
     ]
     start = time.perf_counter()
@@ -202,6 +223,28 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
         )
     train_s = time.perf_counter() - start
+    checkpoint = out / "train/checkpoints/last/pretrained_model"
+    eval_seed = 100_000 + 1000 * seed
+    if bench.driving:
+        levels = evaluate_driving(
+            checkpoint,
+            cfg.eval_episodes,
+            cfg.eval_batch_size,
+            eval_seed,
+            bench.traffic_levels,
+            **_episode_length(bench),
+        )
+        metrics = {
+            "benchmark": bench_name,
+            "method": method_name,
+            "seed": seed,
+            "train_s": train_s,
+            "avg_return": float(np.mean([m["avg_return"] for m in levels.values()])),
+            "pc_success": float(np.mean([m["pc_success"] for m in levels.values()])),
+            "levels": levels,
+        }
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        return metrics
     env_cfg = MujocoPOMDPEnv(
         task=bench.task,
         pomdp=bench.pomdp,
@@ -210,11 +253,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         observation_keys=method.observation_keys,
     )
     evaluation = evaluate_checkpoint(
-        out / "train/checkpoints/last/pretrained_model",
-        env_cfg,
-        cfg.eval_episodes,
-        cfg.eval_batch_size,
-        seed=100_000 + 1000 * seed,
+        checkpoint, env_cfg, cfg.eval_episodes, cfg.eval_batch_size, seed=eval_seed
     )
     metrics = {"benchmark": bench_name, "method": method_name, "seed": seed, "train_s": train_s, **evaluation}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -240,6 +279,9 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
             metrics = [json.loads(p.read_text()) for p in runs if p.exists()]
             if not metrics:
                 continue
+            if bench.driving:
+                table.setdefault(bench.name, {})[method.name] = driving_entry(bench, metrics)
+                continue
             returns = np.array([m["avg_return"] for m in metrics])
             entry = {
                 "seeds": len(metrics),
@@ -259,12 +301,63 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     (out / "table.md").write_text(
         render_table(cfg, table) + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     )
-    plot(table, out / "returns.png")
+    plot(
+        table,
+        out / "returns.png",
+        {b.name: "success % (mean over traffic levels)" for b in cfg.benchmarks if b.driving},
+    )
     return table
 
 
+DRIVING_METRICS = ("pc_success", "pc_timeout", "pc_collision", "progress")
+
+
+def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
+    """Per traffic level: mean ± std over seeds of each NoCrash metric."""
+    entry = {"seeds": len(metrics), "train_s_mean": float(np.mean([m["train_s"] for m in metrics]))}
+    for level in bench.traffic_levels:
+        for key in DRIVING_METRICS:
+            values = np.array([m["levels"][level][key] for m in metrics])
+            entry[f"{level}/{key}"] = {"mean": float(values.mean()), "std": float(values.std())}
+    # the plot's single number: success averaged over levels
+    entry["return_mean"] = float(np.mean([entry[f"{lv}/pc_success"]["mean"] for lv in bench.traffic_levels]))
+    entry["return_std"] = float(np.mean([entry[f"{lv}/pc_success"]["std"] for lv in bench.traffic_levels]))
+    return entry
+
+
+def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
+    """CARLA NoCrash's layout: % success, % timeout, % collision and % route progress per traffic level."""
+    head = " | ".join(f"{lv} success % | timeout % | collision % | progress %" for lv in bench.traffic_levels)
+    lines = [
+        f"{bench.name}: mean ± std over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
+        f"({cfg.steps} steps, batch {cfg.batch_size})",
+        "",
+        f"| method | {head} | train s |",
+        "|---|" + "---|---|---|---|" * len(bench.traffic_levels) + "---|",
+    ]
+    for method in cfg.methods:
+        e = results.get(method.name)
+        if e is None:
+            continue
+        cells = []
+        for lv in bench.traffic_levels:
+            success = e[f"{lv}/pc_success"]
+            cells.append(
+                f"{success['mean']:.0f} ± {success['std']:.0f} | "
+                + " | ".join(f"{e[f'{lv}/{k}']['mean']:.0f}" for k in DRIVING_METRICS[1:])
+            )
+        lines.append(f"| {method.name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
 def render_table(cfg: SweepConfig, table: dict) -> str:
-    benches = [b for b in cfg.benchmarks if b.name in table]
+    driving = [
+        render_driving_table(cfg, b, table[b.name]) for b in cfg.benchmarks if b.driving and b.name in table
+    ]
+    benches = [b for b in cfg.benchmarks if b.name in table and not b.driving]
+    demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
+    if not benches:
+        return "\n".join(driving) + f"\nDemonstrators: {demonstrators}.\n"
     header = "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |"
     lines = [
         f"Returns, mean ± std over seeds {cfg.seeds} ({cfg.eval_episodes} eval episodes each; "
@@ -285,11 +378,10 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
             )
             cells.append(f"{e['return_mean']:.0f} ± {e['return_std']:.0f} | {norm} | {e['train_s_mean']:.0f}")
         lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
-    demonstrators = {b.name: b.demonstrator for b in benches}
-    return "\n".join(lines) + f"\n\nDemonstrators: {demonstrators}.\n"
+    return "\n".join([*lines, "", *driving]) + f"\n\nDemonstrators: {demonstrators}.\n"
 
 
-def plot(table: dict, path: Path) -> None:
+def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -308,7 +400,7 @@ def plot(table: dict, path: Path) -> None:
             color="tab:blue",
         )
         ax.set_title(bench)
-        ax.set_ylabel("return")
+        ax.set_ylabel((ylabels or {}).get(bench, "return"))
         ax.tick_params(axis="x", rotation=60)
     fig.tight_layout()
     fig.savefig(path, dpi=100)

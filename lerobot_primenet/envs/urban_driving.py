@@ -59,6 +59,18 @@ PRIVILEGED_FEATURES = (
     "progress",  # share of the route driven, in [0, 1]
 )
 SENSOR_RANGE = 100.0
+# per-route metrics (CARLA NoCrash's, plus red-light violations and full stops)
+ROUTE_METRICS = (
+    "is_success",
+    "collision",
+    "off_road",
+    "timeout",
+    "outcome",
+    "progress",
+    "red_light_violations",
+    "stops",
+    "traffic",
+)
 
 LIGHT_COLOURS = {0: (0, 255, 0), 1: (255, 190, 0), 2: (255, 0, 0)}  # luminance 150 / 188 / 76
 EGO_COLOUR = (50, 200, 0)  # luminance 132; traffic is highway-env's blue (176), the road grey (100)
@@ -113,6 +125,11 @@ class UrbanCorridorEnv(AbstractEnv):
 
     def __init__(self, config: dict | None = None, render_mode: str | None = "rgb_array") -> None:
         self._surfaces: dict[tuple[int, int], WorldSurface] = {}
+        # Final metrics of every route started by a *seeded* reset. LeRobot's eval seeds each batch's
+        # resets and ignores the autoreset episodes that follow a finished one, so this log holds
+        # exactly the routes it counted (read by lerobot_primenet.bench.evaluate).
+        self.route_log: list[dict] = []
+        self._logging = False
         self._check_config({**self.default_config(), **(config or {})})
         super().__init__(config, render_mode)
 
@@ -144,6 +161,10 @@ class UrbanCorridorEnv(AbstractEnv):
     @property
     def max_episode_steps(self) -> int:
         return int(round(self.config["time_limit_s"] * self.config["policy_frequency"]))
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._logging = seed is not None
+        return super().reset(seed=seed, options=options)
 
     # --- scene ---------------------------------------------------------------------------------------
     def _reset(self) -> None:
@@ -236,7 +257,11 @@ class UrbanCorridorEnv(AbstractEnv):
         reward = (self.vehicle.position[0] - x_before) / (self.config["route_length"] - self.start_x)
         if self.outcome in ("collision", "off_road"):
             reward -= 1.0
-        return obs, float(reward), terminated, truncated, self._info(obs, action)
+        info = self._info(obs, action)
+        if self.outcome is not None and self._logging:
+            self.route_log.append({k: info[k] for k in ROUTE_METRICS})
+            self._logging = False
+        return obs, float(reward), terminated, truncated, info
 
     def _simulate(self, action: dict | None = None) -> None:
         frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
