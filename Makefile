@@ -1,5 +1,5 @@
 # Two commands work on a fresh machine, set-up included:
-#   make demo   record data, train PrimeNet with lerobot-train, evaluate with lerobot-eval, print a table
+#   make demo   the small benchmark: record data, train PrimeNet and baselines, evaluate, print the table
 #   make test   the test suite (offline), against a plain non-editable `pip install .` of the project
 SHELL := /bin/bash
 # `python3.12` may be a pyenv shim that refuses to run; take the first interpreter that really is 3.12.
@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test demo bench-small bench ablations clean-venv
+.PHONY: venv install test demo demo-cli bench-small bench bench-hopper ablations clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -28,7 +28,14 @@ install: venv
 test: install
 	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q tests
 
+# The small benchmark (Hopper positions-only, 3 methods x 2 seeds) into a folder of its own, so that it
+# really trains on a fresh clone (the committed results under eval/results/ would be skipped as done);
+# resumable: a second `make demo` only prints the table.
 demo: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_small.json --out outputs/demo_bench_small
+
+# The same idea through LeRobot's own CLI (lerobot-train / lerobot-eval), a few hundred steps.
+demo-cli: install
 	$(BIN)/python eval/demo.py
 
 # Benchmarks (need the shipped experts): sweeps of task x method x seed, results under eval/results/.
@@ -37,6 +44,9 @@ bench-small: install
 
 bench: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_full.json
+
+bench-hopper: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_hopper.json
 
 ablations: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations.json

@@ -267,3 +267,20 @@ def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_ev
     )
     overall = json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]
     assert overall["n_episodes"] == 1 and overall["pc_success"] == 0.0  # 2 s cannot finish a route
+    # the paper's do(x) metric on driving data: the speed comes from the recorded privileged state
+    result = run(
+        [
+            sys.executable,
+            "-m",
+            "lerobot_primenet.diagnostics",
+            f"--policy-path={checkpoint}",
+            f"--dataset-root={tmp_path / 'dataset'}",
+            "--repo-id=test/drive",
+            "--samples=16",
+            "--accel-index=1",
+            "--speed-key=expert.state",
+        ],
+        cwd=tmp_path,
+    )
+    report = json.loads(result.stdout[result.stdout.index("{") :])
+    assert 0.0 <= report["dox_flip_to_brake_fraction"] <= 1.0 and report["samples"] == 16

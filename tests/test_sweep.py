@@ -50,6 +50,9 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     cfg = SweepConfig.load(path)
     assert run_command(path, "hopper_po", "bc", 0)[-4:] == ["--run", "hopper_po", "bc", "0"]
+    elsewhere = run_command(path, "hopper_po", "bc", 0, out=tmp_path / "other")
+    assert elsewhere[-6:-4] == ["--out", str(tmp_path / "other")]
+    assert SweepConfig.load(path, tmp_path / "other").out == str(tmp_path / "other")
     assert cfg.method("bc").policy_type == "bc"
 
 

@@ -207,6 +207,10 @@ def test_driving_recording_loads_with_a_frame_history(tmp_path):
     assert sample["observation.images.top"].shape == (7, 1, 64, 128)
     assert sample["observation.images.top_is_pad"].tolist() == [True] * 5 + [False] * 2
     assert a.meta.stats["observation.images.top"]["mean"].shape == (1, 1, 1)
+    assert sample["expert.state"].shape == (len(PRIVILEGED_FEATURES),)  # recorded for analysis only
+    from lerobot.utils.feature_utils import dataset_to_policy_features
+
+    assert "expert.state" not in dataset_to_policy_features(a.meta.features)
     for i in (0, 45, 69):
         assert np.array_equal(
             a[i]["observation.images.top"][-1].numpy(), b[i]["observation.images.top"].numpy()

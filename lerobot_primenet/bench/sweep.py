@@ -3,6 +3,7 @@
     python -m lerobot_primenet.bench.sweep configs/bench_small.json            # run what is missing, then tabulate
     python -m lerobot_primenet.bench.sweep configs/bench_small.json --print-commands   # one line per run
     python -m lerobot_primenet.bench.sweep configs/bench_small.json --run BENCH METHOD SEED  # one run
+    python -m lerobot_primenet.bench.sweep configs/bench_small.json --out outputs/mine  # elsewhere
 
 Every run is one independent command (``--run``), so a cluster scheduler (a SLURM array, Ray) can spread
 a sweep over machines; locally ``--jobs`` runs at most that many at once (default: the core count). A
@@ -79,8 +80,11 @@ class SweepConfig:
     jobs: int = 0  # parallel runs; 0 = the number of cores
 
     @classmethod
-    def load(cls, path: str | Path) -> SweepConfig:
+    def load(cls, path: str | Path, out: str | Path | None = None) -> SweepConfig:
+        """The config file's sweep; ``out`` (if given) replaces its results folder."""
         raw = json.loads(Path(path).read_text())
+        if out is not None:
+            raw["out"] = str(out)
         raw["benchmarks"] = [Benchmark(**b) for b in raw["benchmarks"]]
         raw["methods"] = [Method(**m) for m in raw["methods"]]
         return cls(**raw)
@@ -153,17 +157,13 @@ def _episode_length(bench: Benchmark) -> dict:
     return {} if bench.episode_length is None else {"episode_length": bench.episode_length}
 
 
-def run_command(cfg_path: str | Path, bench: str, method: str, seed: int) -> list[str]:
-    return [
-        sys.executable,
-        "-m",
-        "lerobot_primenet.bench.sweep",
-        str(cfg_path),
-        "--run",
-        bench,
-        method,
-        str(seed),
-    ]
+def run_command(
+    cfg_path: str | Path, bench: str, method: str, seed: int, out: str | Path | None = None
+) -> list[str]:
+    command = [sys.executable, "-m", "lerobot_primenet.bench.sweep", str(cfg_path)]
+    if out is not None:
+        command += ["--out", str(out)]
+    return [*command, "--run", bench, method, str(seed)]
 
 
 def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
@@ -407,8 +407,8 @@ def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:
     plt.close(fig)
 
 
-def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
-    cfg = SweepConfig.load(cfg_path)
+def sweep(cfg_path: str | Path, jobs: int | None = None, out: str | Path | None = None) -> dict:
+    cfg = SweepConfig.load(cfg_path, out)
     for bench in cfg.benchmarks:
         for keys in {tuple(m.observation_keys) for m in cfg.methods}:
             prepare_dataset(cfg, bench, list(keys))
@@ -424,7 +424,7 @@ def sweep(cfg_path: str | Path, jobs: int | None = None) -> dict:
     with tqdm(total=len(todo), desc=f"sweep ({workers} parallel)", unit="run") as progress:
 
         def launch(run):
-            result = subprocess.run(run_command(cfg_path, *run), capture_output=True, text=True)
+            result = subprocess.run(run_command(cfg_path, *run, out=out), capture_output=True, text=True)
             if result.returncode != 0:  # keep going; report every failure at the end
                 failed.append(
                     f"{'/'.join(map(str, run))}: see {run_dir(cfg, *run) / 'run.log'}\n{result.stderr[-1500:]}"
@@ -447,8 +447,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--run", nargs=3, metavar=("BENCHMARK", "METHOD", "SEED"), help="run a single run")
     parser.add_argument("--print-commands", action="store_true", help="print one command per missing run")
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--out", default=None, help="results folder (default: the config's `out`)")
     args = parser.parse_args(argv)
-    cfg = SweepConfig.load(args.config)
+    cfg = SweepConfig.load(args.config, args.out)
     if args.run:
         bench, method, seed = args.run
         print(json.dumps(run_one(cfg, bench, method, int(seed))))
@@ -457,9 +458,9 @@ def main(argv: list[str] | None = None) -> None:
             for m in cfg.methods:
                 for s in cfg.seeds:
                     if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists():
-                        print(" ".join(run_command(args.config, b.name, m.name, s)))
+                        print(" ".join(run_command(args.config, b.name, m.name, s, args.out)))
     else:
-        sweep(args.config, args.jobs)
+        sweep(args.config, args.jobs, args.out)
         print((Path(cfg.out) / "table.md").read_text())
 
 

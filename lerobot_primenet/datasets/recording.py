@@ -23,9 +23,11 @@ from tqdm import tqdm
 
 from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv, make_mujoco_pomdp_env
 from ..envs.configuration_urban_driving import IMAGE_KEY as URBAN_IMAGE_KEY
+from ..envs.configuration_urban_driving import PRIVILEGED_FEATURES
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 
 RECORDING_INFO = "meta/primenet_recording.json"
+EXPERT_STATE_KEY = "expert.state"  # driving: the privileged state of each frame (PRIVILEGED_FEATURES)
 
 # actor(observation, info, rng) -> action; `info["true_observation"]` carries the clean state.
 Actor = Callable[[np.ndarray, dict, np.random.Generator], np.ndarray]
@@ -87,7 +89,7 @@ class _RecordingEnv:
 
     env: gym.Env
     features: dict
-    to_frame: Callable[[dict], dict]
+    to_frame: Callable[[dict, dict], dict]  # (observation, info) -> dataset frame
     actor_input: Callable[[dict], np.ndarray]
     task: str
     settings: dict
@@ -119,7 +121,7 @@ def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
         return _RecordingEnv(
             env,
             features,
-            lambda obs: {OBSERVATION_KEYS[k]: obs[k] for k in keys},
+            lambda obs, info: {OBSERVATION_KEYS[k]: obs[k] for k in keys},
             lambda obs: obs[keys[0]],
             f"{env_cfg.task} ({env_cfg.pomdp})",
             settings,
@@ -134,12 +136,22 @@ def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
                 "names": ["height", "width", "channels"],
             },
             "action": _action_feature(["steer", "accel"]),
+            # the privileged state, for analysis and diagnostics (e.g. do(x) on moving samples); not an
+            # "observation." key, so no policy ever receives it
+            EXPERT_STATE_KEY: {
+                "dtype": "float32",
+                "shape": (len(PRIVILEGED_FEATURES),),
+                "names": list(PRIVILEGED_FEATURES),
+            },
         }
         # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
         return _RecordingEnv(
             env,
             features,
-            lambda obs: {URBAN_IMAGE_KEY: PIL.Image.fromarray(obs["pixels"]["top"][..., 0], mode="L")},
+            lambda obs, info: {
+                URBAN_IMAGE_KEY: PIL.Image.fromarray(obs["pixels"]["top"][..., 0], mode="L"),
+                EXPERT_STATE_KEY: np.asarray(info["true_observation"], dtype=np.float32),
+            },
             lambda obs: obs["pixels"]["top"],
             env.unwrapped.task_description,
             {"task": env_cfg.task, **env_cfg.env_options, "storage": features[URBAN_IMAGE_KEY]["dtype"]},
@@ -196,7 +208,7 @@ def record_dataset(
             done = False
             while not done and recorded < num_frames:
                 action = np.asarray(actor(rec.actor_input(obs), info, rng), dtype=np.float32)
-                dataset.add_frame({**rec.to_frame(obs), "action": action, "task": rec.task})
+                dataset.add_frame({**rec.to_frame(obs, info), "action": action, "task": rec.task})
                 executed = np.clip(noise(action, rng), env.action_space.low, env.action_space.high)
                 obs, _, terminated, truncated, info = env.step(executed.astype(np.float32))
                 done = terminated or truncated

@@ -18,6 +18,17 @@ GYM_ID = "lerobot_primenet/UrbanDriving-v0"
 TRAFFIC_CHOICES = ("empty", "regular", "dense", "mixed")
 LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
 IMAGE_KEY = f"{OBS_IMAGES}.top"
+# Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
+PRIVILEGED_FEATURES = (
+    "speed",  # [m/s]
+    "lateral_offset",  # [m] from the nearest lane centre (+y)
+    "heading",  # [rad]
+    "leader_gap",  # [m] bumper to bumper to the car ahead in the ego lane (capped at SENSOR_RANGE)
+    "leader_speed",  # [m/s] (the ego's speed when there is none)
+    "stop_line_distance",  # [m] front bumper to the next stop line (capped at SENSOR_RANGE)
+    "light_state",  # 0 green, 1 amber, 2 red (of that next light; 0 when none)
+    "progress",  # share of the route driven, in [0, 1]
+)
 
 
 @EnvConfig.register_subclass("urban_driving")

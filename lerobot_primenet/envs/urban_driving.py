@@ -48,16 +48,6 @@ MAX_STEERING = 0.3  # [rad]
 MAX_ACCELERATION = 3.0  # [m/s^2] at accel = +1
 MAX_BRAKING = 6.0  # [m/s^2] at accel = -1
 
-PRIVILEGED_FEATURES = (
-    "speed",  # [m/s]
-    "lateral_offset",  # [m] from the nearest lane centre (+y)
-    "heading",  # [rad]
-    "leader_gap",  # [m] bumper to bumper to the car ahead in the ego lane (capped at SENSOR_RANGE)
-    "leader_speed",  # [m/s] (the ego's speed when there is none)
-    "stop_line_distance",  # [m] front bumper to the next stop line (capped at SENSOR_RANGE)
-    "light_state",  # 0 green, 1 amber, 2 red (of that next light; 0 when none)
-    "progress",  # share of the route driven, in [0, 1]
-)
 SENSOR_RANGE = 100.0
 # per-route metrics (CARLA NoCrash's, plus red-light violations and full stops)
 ROUTE_METRICS = (
