@@ -91,6 +91,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--load-samples", type=int, default=300)
     parser.add_argument("--out", type=Path, default=ROOT / "eval/results/driving_dataset")
     args = parser.parse_args(argv)
+    prov = provenance("python eval/driving_dataset.py", argv)  # the commit the run starts from
     work = args.out / "datasets"
     storage = {}
     for video in (False, True):
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> dict:
             "previous_action_r2": {"steer": r2[0], "accel": r2[1]},
         },
         "storage": storage,
-        **provenance("python eval/driving_dataset.py", argv),
+        **prov,
     }
     faster = max(storage, key=lambda k: storage[k]["load_samples_per_s"])
     lines = [

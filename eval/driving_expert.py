@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--noise-fraction", type=float, default=DEFAULT_NOISE["fraction"])
     parser.add_argument("--out", type=Path, default=ROOT / "eval/results/driving_expert")
     args = parser.parse_args(argv)
+    prov = provenance("python eval/driving_expert.py", argv)  # the commit the run starts from
     rows = {}
     for traffic in TRAFFIC_LEVELS:
         for noisy in (False, True):
@@ -94,7 +95,6 @@ def main(argv: list[str] | None = None) -> dict:
             f"| {traffic} | {noise} | {r['success_pct']:.0f} | {outcomes} | {r['stops_per_route']:.2f} | "
             f"{r['red_light_violations']} | {r['progress_pct']:.1f} | {r['steps_per_route']:.0f} | {r['env_steps_per_s']:.0f} |"
         )
-    prov = provenance("python eval/driving_expert.py", argv)
     lines += [
         "",
         "env steps/s: time inside env.step (3 simulation steps + the 64x128 observation frame), one core,",

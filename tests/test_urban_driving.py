@@ -13,9 +13,9 @@ from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 from lerobot_primenet.datasets import expert_actor, read_recording_info, record_dataset  # noqa: E402
 from lerobot_primenet.datasets.recording import DARTNoise  # noqa: E402
 from lerobot_primenet.envs import UrbanDrivingEnv  # noqa: E402
+from lerobot_primenet.envs.configuration_urban_driving import PRIVILEGED_FEATURES  # noqa: E402
 from lerobot_primenet.envs.urban_corridor import AMBER, GREEN, RED, should_stop  # noqa: E402
 from lerobot_primenet.envs.urban_driving import (  # noqa: E402
-    PRIVILEGED_FEATURES,
     TRAFFIC_LEVELS,
     UrbanCorridorEnv,
     make_urban_driving_env,

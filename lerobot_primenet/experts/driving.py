@@ -1,7 +1,7 @@
 """The privileged driving expert of the urban corridor (the paper's CARLA autopilot, here rule-based).
 
 It reads the true state (``info["true_observation"]``, layout
-:data:`lerobot_primenet.envs.urban_driving.PRIVILEGED_FEATURES`), never the image, so it can label any
+:data:`lerobot_primenet.envs.configuration_urban_driving.PRIVILEGED_FEATURES`), never the image, so it can label any
 visited state -- including the states a learner reaches (DAgger).
 
 Longitudinal: IDM towards the nearest obstacle among the car ahead and, when the light says stop
@@ -19,14 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..envs.configuration_urban_driving import PRIVILEGED_FEATURES
 from ..envs.urban_corridor import idm_acceleration, should_stop
-from ..envs.urban_driving import (
-    MAX_ACCELERATION,
-    MAX_BRAKING,
-    MAX_STEERING,
-    PRIVILEGED_FEATURES,
-    SENSOR_RANGE,
-)
+from ..envs.urban_driving import MAX_ACCELERATION, MAX_BRAKING, MAX_STEERING, SENSOR_RANGE
 
 _I = {name: i for i, name in enumerate(PRIVILEGED_FEATURES)}
 
