@@ -12,7 +12,6 @@ eval/results/driving_dataset/datasets/ (git-ignored).
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import time
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.provenance import provenance, write_result
 from lerobot_primenet.datasets import expert_actor, record_dataset
 from lerobot_primenet.datasets.__main__ import DRIVING_DART
 from lerobot_primenet.envs import UrbanDrivingEnv
@@ -143,10 +142,7 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"Command: `{result['command']}`, commit {result['commit']}, {result['date']}.",
     ]
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps(result, indent=2))
-    (args.out / "table.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_result(args.out, result, lines)
     return result
 
 

@@ -11,7 +11,6 @@ recorder uses seeds from 0), so these are held-out routes.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections import Counter
 from pathlib import Path
@@ -19,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.provenance import provenance, write_result
 from lerobot_primenet.datasets.recording import DARTNoise
 from lerobot_primenet.envs.urban_driving import TRAFFIC_LEVELS, make_urban_driving_env
 from lerobot_primenet.experts.driving import DrivingExpert
@@ -102,16 +101,13 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"Command: `{prov['command']}`, commit {prov['commit']}, {prov['date']}.",
     ]
-    args.out.mkdir(parents=True, exist_ok=True)
     result = {
         "rows": rows,
         "light_mode": args.light_mode,
         "noise": vars(args) | {"out": str(args.out)},
         **prov,
     }
-    (args.out / "results.json").write_text(json.dumps(result, indent=2))
-    (args.out / "table.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_result(args.out, result, lines)
     return result
 
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 
 def provenance(command: str, argv: list[str] | None = None) -> dict:
@@ -15,3 +17,11 @@ def provenance(command: str, argv: list[str] | None = None) -> dict:
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
     ).stdout.strip()
     return {"command": " ".join([command, *args]), "commit": commit, "date": time.strftime("%Y-%m-%d")}
+
+
+def write_result(out: Path, result: dict, table_lines: list[str]) -> None:
+    """Write ``results.json`` and ``table.md`` (the lines, as printed) into ``out`` and print the table."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(result, indent=2))
+    (out / "table.md").write_text("\n".join(table_lines) + "\n")
+    print("\n".join(table_lines))

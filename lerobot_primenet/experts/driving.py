@@ -66,33 +66,24 @@ class DrivingExpert:
         distance = s[_I["stop_line_distance"]]
         if distance < SENSOR_RANGE and should_stop(int(s[_I["light_state"]]), distance, speed, self.stop_dec):
             obstacles.append((distance, 0.0, self.stop_gap))
-        acc = idm_acceleration(
-            speed,
-            self.target_speed,
-            None,
-            0.0,
-            max_acc=self.max_acc,
-            comfort_dec=self.comfort_dec,
-            min_gap=0.0,
-            time_headway=self.time_headway,
-        )
+        acc = self._idm(speed, None, 0.0, 0.0)  # free road
         for gap, obstacle_speed, keep in obstacles:
             if speed < self.hold_speed and gap - keep < self.hold_margin and obstacle_speed < 0.5:
                 return -1.0  # brake hold at standstill
-            acc = min(
-                acc,
-                idm_acceleration(
-                    speed,
-                    self.target_speed,
-                    gap,
-                    obstacle_speed,
-                    max_acc=self.max_acc,
-                    comfort_dec=self.comfort_dec,
-                    min_gap=keep,
-                    time_headway=self.time_headway,
-                ),
-            )
+            acc = min(acc, self._idm(speed, gap, obstacle_speed, keep))
         return float(np.clip(acc / (MAX_ACCELERATION if acc >= 0 else MAX_BRAKING), -1.0, 1.0))
+
+    def _idm(self, speed: float, gap: float | None, obstacle_speed: float, keep: float) -> float:
+        return idm_acceleration(
+            speed,
+            self.target_speed,
+            gap,
+            obstacle_speed,
+            max_acc=self.max_acc,
+            comfort_dec=self.comfort_dec,
+            min_gap=keep,
+            time_headway=self.time_headway,
+        )
 
     def steering(self, s: np.ndarray) -> float:
         speed = max(s[_I["speed"]], 2.0)  # no steering spikes at standstill
