@@ -28,12 +28,22 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
         "methods": [
             {"name": "bc", "policy_type": "bc"},
             {"name": "primenet_middle", "policy_type": "primenet", "overrides": {"fusion": "middle"}},
+            {
+                "name": "dagger",
+                "policy_type": "bc",
+                "trainer": "dagger",
+                "dagger": {"rounds": 1, "query_budget": 12},
+            },
         ],
     }
     path = tmp_path / "sweep.json"
     path.write_text(json.dumps(config))
     table = sweep(path, jobs=2)
-    assert set(table["hopper_po"]) == {"bc", "primenet_middle"}
+    assert set(table["hopper_po"]) == {"bc", "primenet_middle", "dagger"}
+    dagger_log = json.loads(
+        (tmp_path / "bench/runs/hopper_po/dagger/seed0/train/dagger_log.json").read_text()
+    )
+    assert dagger_log["total_queries"] == 12 and len(dagger_log["rounds"]) == 1
     assert table["hopper_po"]["bc"]["seeds"] == 1
     out = tmp_path / "bench"
     assert (out / "table.md").exists() and (out / "returns.png").exists()

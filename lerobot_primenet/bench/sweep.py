@@ -65,6 +65,11 @@ class Method:
     # ["agent_pos"] = observation.state (the plugin's methods); stock ACT needs ["environment_state"],
     # Diffusion ["agent_pos", "environment_state"]. The same observations either way.
     observation_keys: list[str] = field(default_factory=lambda: ["agent_pos"])
+    # "fast_train" (offline BC on the demonstrations) or "dagger" (lerobot_primenet.dagger: online, with
+    # expert queries; its training passes together take the sweep's `steps`); `dagger` holds DAggerArgs
+    # fields such as {"rounds": 4, "query_budget": 8000}.
+    trainer: str = "fast_train"
+    dagger: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -191,28 +196,15 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             indent=2,
         )
     )
-    train = [
-        sys.executable,
-        "-m",
-        "lerobot_primenet.fast_train",
-        f"--policy.type={method.policy_type}",
-        "--policy.device=cpu",
-        "--policy.push_to_hub=false",
-        f"--dataset.repo_id=local/{dataset_name(bench, method.observation_keys)}",
-        f"--dataset.root={root}",
-        "--dataset.use_imagenet_stats=false",
-        f"--steps={cfg.steps}",
-        f"--batch_size={cfg.batch_size}",
-        f"--save_freq={cfg.steps}",
-        f"--log_freq={max(1, cfg.steps // 20)}",
-        f"--seed={seed}",
-        "--wandb.enable=false",
-        f"--output_dir={out / 'train'}",
-        *[
-            f"--policy.{key}={json.dumps(value) if not isinstance(value, str) else value}"
-            for key, value in {**bench.policy_overrides, **method.overrides}.items()
-        ],
-    ]
+    overrides = {**bench.policy_overrides, **method.overrides}
+    if method.trainer == "dagger":
+        train, checkpoint = dagger_command(cfg, bench, method, seed, root, overrides, out)
+    elif method.trainer == "fast_train":
+        train, checkpoint = fast_train_command(cfg, bench, method, seed, root, overrides, out)
+    else:
+        raise ValueError(
+            f"Unknown trainer {method.trainer!r} for method {method.name}: fast_train or dagger."
+        )
     start = time.perf_counter()
     with open(out / "run.log", "w") as log:
         subprocess.run(
@@ -223,7 +215,6 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
         )
     train_s = time.perf_counter() - start
-    checkpoint = out / "train/checkpoints/last/pretrained_model"
     eval_seed = 100_000 + 1000 * seed
     if bench.driving:
         levels = evaluate_driving(
@@ -258,6 +249,61 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     metrics = {"benchmark": bench_name, "method": method_name, "seed": seed, "train_s": train_s, **evaluation}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
+
+
+def _policy_flags(overrides: dict, prefix: str = "--policy.") -> list[str]:
+    return [f"{prefix}{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in overrides.items()]
+
+
+def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
+    """``lerobot_primenet.fast_train`` (lerobot-train's flags) and where its checkpoint lands."""
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.fast_train",
+        f"--policy.type={method.policy_type}",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        f"--dataset.repo_id=local/{dataset_name(bench, method.observation_keys)}",
+        f"--dataset.root={root}",
+        "--dataset.use_imagenet_stats=false",
+        f"--steps={cfg.steps}",
+        f"--batch_size={cfg.batch_size}",
+        f"--save_freq={cfg.steps}",
+        f"--log_freq={max(1, cfg.steps // 20)}",
+        f"--seed={seed}",
+        "--wandb.enable=false",
+        f"--output_dir={out / 'train'}",
+        *_policy_flags(overrides),
+    ]
+    return command, out / "train/checkpoints/last/pretrained_model"
+
+
+def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
+    """``lerobot_primenet.dagger`` on the benchmark's demonstrations: rounds + 1 training passes that
+    together take the sweep's ``steps``, so DAgger gets the same gradient budget as every offline method."""
+    if bench.driving:
+        raise ValueError(f"{method.name}: DAgger is implemented for mujoco_pomdp benchmarks only.")
+    rounds = int(method.dagger.get("rounds", 4))
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.dagger",
+        f"--dataset-root={root}",
+        f"--repo-id=local/{dataset_name(bench, method.observation_keys)}",
+        f"--output-dir={out / 'train'}",
+        f"--task={bench.task}",
+        f"--pomdp={bench.pomdp}",
+        f"--policy-type={method.policy_type}",
+        f"--policy-overrides={json.dumps(overrides)}",
+        f"--rounds={rounds}",
+        f"--query-budget={int(method.dagger.get('query_budget', 8000))}",
+        f"--steps-per-round={cfg.steps // (rounds + 1)}",
+        f"--batch-size={cfg.batch_size}",
+        f"--seed={seed}",
+        *([f"--episode-length={bench.episode_length}"] if bench.episode_length else []),
+    ]
+    return command, out / "train/pretrained_model"
 
 
 def expert_return(task: str) -> float | None:
