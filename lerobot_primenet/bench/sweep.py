@@ -355,7 +355,7 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     return table
 
 
-DRIVING_METRICS = ("pc_success", "pc_timeout", "pc_collision", "progress")
+DRIVING_METRICS = ("pc_success", "pc_timeout", "pc_collision", "pc_off_road", "progress")
 
 
 def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
@@ -372,14 +372,17 @@ def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
 
 
 def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
-    """CARLA NoCrash's layout: % success, % timeout, % collision and % route progress per traffic level."""
-    head = " | ".join(f"{lv} success % | timeout % | collision % | progress %" for lv in bench.traffic_levels)
+    """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road) and % route progress per
+    traffic level."""
+    head = " | ".join(
+        f"{lv} success % | timeout % | collision % | off-road % | progress %" for lv in bench.traffic_levels
+    )
     lines = [
         f"{bench.name}: mean ± std over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
         f"({cfg.steps} steps, batch {cfg.batch_size})",
         "",
         f"| method | {head} | train s |",
-        "|---|" + "---|---|---|---|" * len(bench.traffic_levels) + "---|",
+        "|---|" + "---|" * len(DRIVING_METRICS) * len(bench.traffic_levels) + "---|",
     ]
     for method in cfg.methods:
         e = results.get(method.name)
