@@ -108,4 +108,7 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["levels"]["dense"]["n_episodes"] == 2
     text = (tmp_path / "bench/table.md").read_text()
-    assert "empty success % | timeout % | collision % | off-road % | progress %" in text and "| primenet |" in text
+    assert (
+        "empty success % | timeout % | collision % | off-road % | progress %" in text
+        and "| primenet |" in text
+    )
