@@ -21,8 +21,8 @@ import torch
 
 from lerobot_primenet.common.provenance import provenance, write_result
 from lerobot_primenet.datasets import expert_actor, record_dataset
-from lerobot_primenet.datasets.__main__ import DRIVING_DART
 from lerobot_primenet.envs import UrbanDrivingEnv
+from lerobot_primenet.envs.configuration_urban_driving import DRIVING_DART_NOISE as DRIVING_DART
 from lerobot_primenet.experts.driving import DrivingExpert
 
 ROOT = Path(__file__).resolve().parents[1]

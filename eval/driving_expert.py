@@ -20,11 +20,11 @@ from tqdm import tqdm
 
 from lerobot_primenet.common.provenance import provenance, write_result
 from lerobot_primenet.datasets.recording import DARTNoise
+from lerobot_primenet.envs.configuration_urban_driving import DRIVING_DART_NOISE as DEFAULT_NOISE
 from lerobot_primenet.envs.urban_driving import TRAFFIC_LEVELS, make_urban_driving_env
 from lerobot_primenet.experts.driving import DrivingExpert
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_NOISE = {"std": 0.4, "fraction": 0.1}
 
 
 def run_level(traffic: str, light_mode: str, episodes: int, noise: DARTNoise | None, seed: int) -> dict:

@@ -20,8 +20,7 @@ from lerobot.scripts.lerobot_eval import eval_policy
 
 from ..diagnostics import load_checkpoint
 from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
-
-TRAFFIC_LEVELS = ("empty", "regular", "dense")
+from ..envs.configuration_urban_driving import TRAFFIC_LEVELS
 
 
 def evaluate_checkpoint(

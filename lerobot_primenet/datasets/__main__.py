@@ -15,13 +15,12 @@ import argparse
 from pathlib import Path
 
 from ..envs import POMDP_MODES, MujocoPOMDPEnv, UrbanDrivingEnv
-from ..envs.configuration_urban_driving import LIGHT_MODE_CHOICES, TRAFFIC_CHOICES
+from ..envs.configuration_urban_driving import DRIVING_DART_NOISE, LIGHT_MODE_CHOICES, TRAFFIC_CHOICES
 from ..experts.expert import Expert, list_shipped
 from .recording import expert_actor, record_dataset
 
 PAPER_SIZES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000}
 DRIVING_FRAMES = 100_000
-DRIVING_DART = {"std": 0.4, "fraction": 0.1}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -59,8 +58,10 @@ def main(argv: list[str] | None = None) -> None:
             parser.error("the driving env has one expert: --expert rule")
         env_cfg = UrbanDrivingEnv(traffic=args.traffic, light_mode=args.light_mode)
         actor, name, frames = expert_actor(DrivingExpert()), "expert:rule", args.frames or DRIVING_FRAMES
-        std = DRIVING_DART["std"] if args.dart_noise_std is None else args.dart_noise_std
-        fraction = DRIVING_DART["fraction"] if args.dart_noise_fraction is None else args.dart_noise_fraction
+        std = DRIVING_DART_NOISE["std"] if args.dart_noise_std is None else args.dart_noise_std
+        fraction = (
+            DRIVING_DART_NOISE["fraction"] if args.dart_noise_fraction is None else args.dart_noise_fraction
+        )
     else:
         choice = args.expert or ("shipped" if args.task in list_shipped() else "random")
         if choice == "random":

@@ -154,7 +154,7 @@ def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
             },
             lambda obs: obs["pixels"]["top"],
             env.unwrapped.task_description,
-            {"task": env_cfg.task, **env_cfg.env_options, "storage": features[URBAN_IMAGE_KEY]["dtype"]},
+            {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[URBAN_IMAGE_KEY]["dtype"]},
         )
     raise TypeError(
         f"Cannot record env type {getattr(env_cfg, 'type', env_cfg)!r}: use mujoco_pomdp or urban_driving."

@@ -15,7 +15,10 @@ from lerobot.envs import EnvConfig
 from lerobot.utils.constants import ACTION, OBS_IMAGES
 
 GYM_ID = "lerobot_primenet/UrbanDriving-v0"
-TRAFFIC_CHOICES = ("empty", "regular", "dense", "mixed")
+TRAFFIC_LEVELS = ("empty", "regular", "dense")  # CARLA NoCrash's
+TRAFFIC_CHOICES = (*TRAFFIC_LEVELS, "mixed")
+# DART noise of the driving demonstrations: bursts on 10% of the steps (recorder and expert benchmark)
+DRIVING_DART_NOISE = {"std": 0.4, "fraction": 0.1}
 LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
 IMAGE_KEY = f"{OBS_IMAGES}.top"
 # Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
@@ -85,7 +88,7 @@ class UrbanDrivingEnv(EnvConfig):
         return GYM_ID
 
     @property
-    def env_options(self) -> dict:
+    def gym_kwargs(self) -> dict:
         """The highway-env config of the corridor (see ``UrbanCorridorEnv.default_config``)."""
         return {
             "traffic": self.traffic,
@@ -99,10 +102,6 @@ class UrbanDrivingEnv(EnvConfig):
         }
 
     @property
-    def gym_kwargs(self) -> dict:
-        return self.env_options
-
-    @property
     def max_episode_steps(self) -> int:
         return self.episode_length
 
@@ -110,7 +109,7 @@ class UrbanDrivingEnv(EnvConfig):
         """Build one env with these settings (what ``lerobot-eval`` builds through ``gym.make``)."""
         from .urban_driving import make_urban_driving_env
 
-        return make_urban_driving_env(render_mode=render_mode, **self.env_options)
+        return make_urban_driving_env(render_mode=render_mode, **self.gym_kwargs)
 
 
 def register_gym_env() -> None:

@@ -27,6 +27,7 @@ from highway_env.envs.common.observation import ObservationType
 from highway_env.road.graphics import RoadGraphics, WorldSurface
 from highway_env.road.road import RoadNetwork
 
+from .configuration_urban_driving import TRAFFIC_CHOICES, TRAFFIC_LEVELS
 from .urban_corridor import (
     GREEN,
     LANE_WIDTH,
@@ -38,7 +39,6 @@ from .urban_corridor import (
     TrafficLight,
 )
 
-TRAFFIC_LEVELS = ("empty", "regular", "dense")
 LIGHT_MODES = ("approach", "fixed_cycle")
 # mean spacing [m] between spawned cars on each lane, per traffic level
 TRAFFIC_SPACING = {"empty": None, "regular": 45.0, "dense": 22.0}
@@ -125,9 +125,9 @@ class UrbanCorridorEnv(AbstractEnv):
 
     @staticmethod
     def _check_config(c: dict) -> None:
-        if c["traffic"] not in (*TRAFFIC_LEVELS, "mixed"):
+        if c["traffic"] not in TRAFFIC_CHOICES:
             raise ValueError(
-                f"Unknown traffic level {c['traffic']!r}; choose one of {[*TRAFFIC_LEVELS, 'mixed']}."
+                f"Unknown traffic level {c['traffic']!r}; choose one of {list(TRAFFIC_CHOICES)}."
             )
         if c["light_mode"] not in LIGHT_MODES:
             raise ValueError(f"Unknown light_mode {c['light_mode']!r}; choose one of {list(LIGHT_MODES)}.")
@@ -290,18 +290,13 @@ class UrbanCorridorEnv(AbstractEnv):
             self.outcome = "timeout_standstill"
         elif self.time >= self.config["time_limit_s"] - 1e-9:
             self.outcome = "timeout_route"
-        terminated = self.outcome in ("success", "collision", "off_road")
-        truncated = self.outcome is not None and self.outcome.startswith("timeout")
-        return terminated, truncated
+        return self._is_terminated(), self._is_truncated()
 
     def _is_terminated(self) -> bool:
         return self.outcome in ("success", "collision", "off_road")
 
     def _is_truncated(self) -> bool:
         return self.outcome is not None and self.outcome.startswith("timeout")
-
-    def _reward(self, action) -> float:
-        return 0.0
 
     # --- info ----------------------------------------------------------------------------------------
     def privileged_state(self) -> np.ndarray:
