@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 
 def test_sweep_runs_tabulates_and_resumes(tmp_path):
@@ -65,6 +67,16 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert SweepConfig.load(path, tmp_path / "other").out == str(tmp_path / "other")
     assert cfg.method("bc").policy_type == "bc"
 
+    # the copycat diagnostics over the sweep's runs (fast_train and DAgger checkpoints alike)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "eval"))
+    import copycat_diagnostics
+
+    text = copycat_diagnostics.main([str(path), "--samples", "16", "--results", str(tmp_path / "diag")])
+    assert all(f"| {name} | 1 |" in text for name in ("bc", "primenet_middle", "dagger"))
+    report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
+    assert report["samples"] == 16 and "dozeta_effect" in report
+    assert (tmp_path / "diag/table.md").read_text() == text + "\n"
+
 
 def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
     import pytest
@@ -112,3 +124,23 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
         "empty success % | timeout % | collision % | off-road % | progress %" in text
         and "| primenet |" in text
     )
+
+
+def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
+    from lerobot_primenet.bench.sweep import Benchmark, Method, SweepConfig, render_table
+
+    names = ["a", "b", "c"]
+    cfg = SweepConfig(
+        benchmarks=[Benchmark(name=n) for n in names], methods=[Method("bc", "bc")], seeds=[0, 1, 2]
+    )
+    entry = {"return_mean": 100.0, "return_std": 5.0, "train_s_mean": 9.0}
+    table = {n: {"bc": {**entry, "seeds": 3 if n != "c" else 1}} for n in names}
+    text = render_table(cfg, table)
+    headers = [line for line in text.splitlines() if line.startswith("| method |")]
+    assert headers == [
+        "| method | a return | norm. | train s | b return | norm. | train s |",
+        "| method | c return | norm. | train s |",
+    ]
+    assert "Incomplete (mean over the finished seeds only): bc on c (1 of 3 seeds)." in text
+    assert "Incomplete" not in render_table(cfg, {n: {"bc": {**entry, "seeds": 3}} for n in names})
+    assert "Not run yet: c." in render_table(cfg, {n: table[n] for n in ["a", "b"]})

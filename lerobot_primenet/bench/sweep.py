@@ -405,14 +405,42 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
     ]
     benches = [b for b in cfg.benchmarks if b.name in table and not b.driving]
     demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
+    footer = [*_incomplete_note(cfg, table), f"Demonstrators: {demonstrators}."]
     if not benches:
-        return "\n".join(driving) + f"\nDemonstrators: {demonstrators}.\n"
-    header = "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |"
+        return "\n".join([*driving, *footer]) + "\n"
     lines = [
         f"Returns, mean ± std over seeds {cfg.seeds} ({cfg.eval_episodes} eval episodes each; "
-        f"{cfg.steps} steps, batch {cfg.batch_size}; normalised by the expert's return)",
-        "",
-        header,
+        f"{cfg.steps} steps, batch {cfg.batch_size}; normalised by the expert's return; train s = wall "
+        "time of the training command per run)",
+    ]
+    for start in range(0, len(benches), BENCHMARKS_PER_TABLE):
+        lines += ["", *_returns_table(cfg, table, benches[start : start + BENCHMARKS_PER_TABLE])]
+    return "\n".join([*lines, "", *driving, "", *footer]) + "\n"
+
+
+def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
+    """Say which benchmarks have no finished run and which entries average fewer seeds than the sweep
+    names (a sweep still running, or failed runs), so a partial table cannot pass for a full one."""
+    partial = sorted(
+        f"{m} on {b} ({e['seeds']} of {len(cfg.seeds)} seeds)"
+        for b, methods in table.items()
+        for m, e in methods.items()
+        if e["seeds"] < len(cfg.seeds)
+    )
+    missing = [b.name for b in cfg.benchmarks if b.name not in table]
+    notes = [f"Not run yet: {', '.join(missing)}."] if missing else []
+    if partial:
+        notes.append("Incomplete (mean over the finished seeds only): " + "; ".join(partial) + ".")
+    return [*notes, ""] if notes else []
+
+
+BENCHMARKS_PER_TABLE = 2  # wider tables do not read in a README
+
+
+def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
+    """One Markdown table: a row per method, return / normalised return / train s per benchmark."""
+    lines = [
+        "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |",
         "|---|" + "---|---|---|" * len(benches),
     ]
     for method in cfg.methods:
@@ -427,7 +455,7 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
             )
             cells.append(f"{e['return_mean']:.0f} ± {e['return_std']:.0f} | {norm} | {e['train_s_mean']:.0f}")
         lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
-    return "\n".join([*lines, "", *driving]) + f"\n\nDemonstrators: {demonstrators}.\n"
+    return lines
 
 
 def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:

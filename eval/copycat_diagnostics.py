@@ -1,0 +1,123 @@
+"""The copycat diagnostics over a benchmark sweep's trained runs, tabulated as mean ± std over seeds.
+
+    python eval/copycat_diagnostics.py configs/bench_driving_small.json
+    python eval/copycat_diagnostics.py configs/bench_mujoco.json --benchmarks hopper_positions_only \\
+        --methods vanilla_bc primenet fca palr --samples 1000
+
+For every finished run of the sweep (its checkpoint under ``<out>/runs/<benchmark>/<method>/seed<k>/``)
+this runs :func:`lerobot_primenet.diagnostics.run_diagnostics` on the benchmark's own demonstration
+dataset: do(x) (history replaced by copies of the current frame; on driving also the paper's
+flip-to-brake fraction, from the recorded ``expert.state`` speed), do(zeta) for PrimeNet, and the linear
+probe of the previous action from the history embedding. One JSON per run under
+``<out>/diagnostics/`` (a run already diagnosed is not redone); the table goes to
+``eval/results/diagnostics_<sweep>/`` (``--results`` to change).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from lerobot_primenet.bench.sweep import SweepConfig, dataset_name, dataset_root, run_dir
+from lerobot_primenet.common.provenance import provenance, write_result
+
+# report key -> column title; a column is shown when any run has the key
+COLUMNS = {
+    "dox_action_change": "do(x) action change (/ std)",
+    "dox_flip_to_brake_fraction": "do(x) flip to brake %",
+    "dozeta_effect": "do(zeta) effect",
+    "probe_r2_prev_action_from_embedding": "probe R² a(t-1) from embedding",
+}
+PERCENT = {"dox_flip_to_brake_fraction"}
+
+
+def checkpoint_of(run: Path) -> Path | None:
+    """The run's final checkpoint: fast_train's ``checkpoints/last``, or DAgger's ``pretrained_model``."""
+    for candidate in (run / "train/checkpoints/last/pretrained_model", run / "train/pretrained_model"):
+        if (candidate / "config.json").exists():
+            return candidate
+    return None
+
+
+def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: Path) -> dict | None:
+    from lerobot.datasets import LeRobotDataset
+
+    from lerobot_primenet.diagnostics import load_checkpoint, run_diagnostics
+
+    report_path = out / bench.name / method.name / f"seed{seed}.json"
+    if report_path.exists():
+        return json.loads(report_path.read_text())
+    checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
+    if checkpoint is None:
+        return None
+    policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
+    dataset = LeRobotDataset(
+        f"local/{dataset_name(bench, method.observation_keys)}",
+        root=dataset_root(cfg, bench, method.observation_keys),
+    )
+    driving = {"accel_index": 1, "speed_key": "expert.state"} if bench.driving else {}
+    report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **driving)
+    report_path.parent.mkdir(parents=True, exist_ok=True)
+    report_path.write_text(json.dumps({"checkpoint": str(checkpoint), **report}, indent=2))
+    return report
+
+
+def cell(values: list[float], key: str) -> str:
+    scale = 100.0 if key in PERCENT else 1.0
+    digits = 0 if key in PERCENT else 2
+    array = np.array(values) * scale
+    return f"{array.mean():.{digits}f} ± {array.std():.{digits}f}"
+
+
+def main(argv: list[str] | None = None) -> str:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("config")
+    parser.add_argument("--benchmarks", nargs="*", default=None, help="default: all of the sweep's")
+    parser.add_argument("--methods", nargs="*", default=None, help="default: all of the sweep's")
+    parser.add_argument("--samples", type=int, default=1000, help="dataset windows per run")
+    parser.add_argument("--results", type=Path, default=None)
+    args = parser.parse_args(argv)
+    cfg = SweepConfig.load(args.config)
+    benches = [b for b in cfg.benchmarks if args.benchmarks is None or b.name in args.benchmarks]
+    methods = [m for m in cfg.methods if args.methods is None or m.name in args.methods]
+    out = Path(cfg.out) / "diagnostics"
+    results: dict = {}
+    runs = [(b, m, s) for b in benches for m in methods for s in cfg.seeds]
+    for bench, method, seed in tqdm(runs, desc="diagnostics", unit="run"):
+        report = diagnose_run(cfg, bench, method, seed, args.samples, out)
+        if report is not None:
+            results.setdefault(bench.name, {}).setdefault(method.name, []).append(report)
+    lines = [
+        f"Copycat diagnostics of `{args.config}`'s runs, mean ± std over seeds {cfg.seeds} "
+        f"({args.samples} windows of each benchmark's demonstrations per run)",
+    ]
+    for bench_name, per_method in results.items():
+        keys = [k for k in COLUMNS if any(k in r for reports in per_method.values() for r in reports)]
+        own = np.mean(
+            [r["probe_r2_prev_action_from_current_action"] for rs in per_method.values() for r in rs]
+        )
+        lines += [
+            "",
+            f"**{bench_name}** (R² of a(t-1) from a(t) alone, the data's own copycat signal: {own:.2f})",
+            "",
+            "| method | seeds | " + " | ".join(COLUMNS[k] for k in keys) + " |",
+            "|---|---|" + "---|" * len(keys),
+        ]
+        for method_name, reports in per_method.items():
+            cells = [cell([r[k] for r in reports], k) if all(k in r for r in reports) else "–" for k in keys]
+            lines.append(f"| {method_name} | {len(reports)} | " + " | ".join(cells) + " |")
+    meta = provenance("python eval/copycat_diagnostics.py", argv)
+    lines += ["", f"`{meta['command']}` at commit {meta['commit']}, {meta['date']}"]
+    results_dir = args.results or Path("eval/results") / f"diagnostics_{Path(args.config).stem}"
+    write_result(results_dir, {**meta, "results": results}, lines)
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
