@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test demo demo-cli bench-small bench bench-hopper bench-driving-small ablations clean-venv
+.PHONY: venv install test demo demo-cli bench-small bench bench-mujoco bench-driving-small ablations clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -49,8 +49,8 @@ bench: install
 bench-driving-small: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_small.json
 
-bench-hopper: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_hopper.json
+bench-mujoco: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco.json
 
 ablations: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations.json
