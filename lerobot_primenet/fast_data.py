@@ -23,6 +23,30 @@ from torch import Tensor
 INDEX_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
 
+def _as_transformed_dtype(values: Tensor) -> Tensor:
+    """The dtype LeRobot's ``hf_transform_to_torch`` gives (``torch.tensor`` of Python numbers):
+    floats -> float32, integers -> int64, bools stay bool."""
+    if values.is_floating_point():
+        return values.to(torch.float32)
+    if values.dtype != torch.bool:
+        return values.to(torch.int64)
+    return values
+
+
+def _load_images(hf, key: str) -> Tensor:
+    """One image column as uint8 (N, C, H, W). The dataset's transform yields float CHW in [0, 1]
+    (uint8 / 255); keeping uint8 in memory is 4x smaller, and / 255 at batch time gives the same floats."""
+    raw = hf.with_format("numpy", columns=[key])[:][key]  # decoded in one pass, no per-row transform
+    if not (isinstance(raw, np.ndarray) and raw.dtype == np.uint8):
+        raise ValueError(
+            f"InMemoryWindows keeps images as 8-bit frames of one size; `{key}` is not (got "
+            f"{getattr(raw, 'dtype', type(raw).__name__)}): train this dataset with lerobot-train."
+        )
+    images = torch.from_numpy(raw)
+    # grayscale "L" frames come as (N, H, W): one channel, as ToTensor gives
+    return (images[:, None] if images.ndim == 3 else images.permute(0, 3, 1, 2)).contiguous()
+
+
 class InMemoryWindows:
     """All frames of a LeRobotDataset as tensors; ``batch(indices)`` returns what LeRobotDataset's
     ``__getitem__`` + ``default_collate`` would return for those indices."""
@@ -36,21 +60,18 @@ class InMemoryWindows:
         self.fps = meta.fps
         self.tasks = [str(t) for t in meta.tasks.index]
         hf = dataset.hf_dataset
+        # All numeric columns as numpy in one read: iterating ``hf[key]`` runs LeRobot's per-row torch
+        # transform (~1 ms per 7 values), which dominated start-up on 20k-frame datasets (~20 s).
+        numeric = [k for k, f in meta.features.items() if k in hf.column_names and f["dtype"] != "image"]
+        columns = hf.with_format("numpy", columns=numeric)[:]
         self.columns: dict[str, Tensor] = {}
         for key, feature in meta.features.items():
             if key not in hf.column_names:
                 continue
             if feature["dtype"] == "image":
-                # The dataset's transform yields float CHW in [0, 1] (uint8 / 255); keep uint8 in memory
-                # (4x smaller) -- x * 255 rounds back exactly, and / 255 reproduces the same floats.
-                images = torch.stack([torch.as_tensor(np.asarray(image)) for image in hf[key]])
-                if images.is_floating_point():
-                    images = (images * 255).round().to(torch.uint8)
-                else:  # raw (N, H, W, C) uint8
-                    images = images.permute(0, 3, 1, 2).contiguous()
-                self.columns[key] = images
+                self.columns[key] = _load_images(hf, key)
             else:
-                values = torch.as_tensor(np.asarray(hf[key]))
+                values = _as_transformed_dtype(torch.as_tensor(columns[key]))
                 self.columns[key] = (
                     values.unsqueeze(-1) if values.ndim == 1 and key not in INDEX_KEYS else values
                 )
