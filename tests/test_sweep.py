@@ -60,6 +60,12 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     sweep(path, jobs=2)  # nothing left to do: finished runs are not redone
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
+    # a run whose evaluation was interrupted is evaluated again, not retrained
+    (run / "metrics.json").unlink()
+    log_stamp = (run / "run.log").stat().st_mtime_ns
+    sweep(path, jobs=2)
+    assert json.loads((run / "metrics.json").read_text())["train_s"] == metrics["train_s"]
+    assert (run / "run.log").stat().st_mtime_ns == log_stamp
     cfg = SweepConfig.load(path)
     assert run_command(path, "hopper_po", "bc", 0)[-4:] == ["--run", "hopper_po", "bc", "0"]
     elsewhere = run_command(path, "hopper_po", "bc", 0, out=tmp_path / "other")

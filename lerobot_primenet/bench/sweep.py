@@ -171,17 +171,10 @@ def run_command(
     return [*command, "--run", bench, method, str(seed)]
 
 
-def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
-    """Train one method on one benchmark with one seed (fast path), evaluate it, write metrics.json."""
-    from ..envs import MujocoPOMDPEnv
-    from .evaluate import evaluate_checkpoint, evaluate_driving
-
-    bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
-    out = run_dir(cfg, bench_name, method_name, seed)
-    if (out / "metrics.json").exists():
-        return json.loads((out / "metrics.json").read_text())
+def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out: Path) -> tuple[Path, float]:
+    """Start the run folder afresh, write its config and train; returns the checkpoint and the wall time."""
     root = prepare_dataset(cfg, bench, method.observation_keys)
-    shutil.rmtree(out, ignore_errors=True)  # a run that did not finish left no metrics: start it over
+    shutil.rmtree(out, ignore_errors=True)  # a run that did not finish training: start it over
     out.mkdir(parents=True)
     (out / "config.json").write_text(
         json.dumps(
@@ -214,7 +207,27 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             stderr=subprocess.STDOUT,
             env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
         )
-    train_s = time.perf_counter() - start
+    return checkpoint, time.perf_counter() - start
+
+
+def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
+    """Train one method on one benchmark with one seed (fast path), evaluate it, write metrics.json.
+
+    A run whose training finished (``trained.json``) but whose evaluation did not is only evaluated."""
+    from ..envs import MujocoPOMDPEnv
+    from .evaluate import evaluate_checkpoint, evaluate_driving
+
+    bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
+    out = run_dir(cfg, bench_name, method_name, seed)
+    if (out / "metrics.json").exists():
+        return json.loads((out / "metrics.json").read_text())
+    trained = out / "trained.json"
+    if trained.exists():
+        done = json.loads(trained.read_text())
+        checkpoint, train_s = Path(done["checkpoint"]), done["train_s"]
+    else:
+        checkpoint, train_s = train_run(cfg, bench, method, seed, out)
+        trained.write_text(json.dumps({"checkpoint": str(checkpoint), "train_s": train_s}, indent=2))
     eval_seed = 100_000 + 1000 * seed
     if bench.driving:
         levels = evaluate_driving(
