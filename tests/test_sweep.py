@@ -8,7 +8,7 @@ from pathlib import Path
 
 
 def test_sweep_runs_tabulates_and_resumes(tmp_path):
-    from lerobot_primenet.bench.sweep import SweepConfig, run_command, sweep
+    from lerobot_primenet.bench.sweep import SweepConfig, main, run_command, sweep
 
     config = {
         "out": str(tmp_path / "bench"),
@@ -59,6 +59,11 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert metrics["n_episodes"] == 2 and len(metrics["episode_returns"]) == 2
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     sweep(path, jobs=2)  # nothing left to do: finished runs are not redone
+    assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
+    # --table-only tabulates the finished runs and starts none
+    (out / "table.md").unlink()
+    main([str(path), "--table-only"])
+    assert "| primenet_middle |" in (out / "table.md").read_text()
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     # a run whose evaluation was interrupted is evaluated again, not retrained
     (run / "metrics.json").unlink()

@@ -4,6 +4,7 @@
     python -m lerobot_primenet.bench.sweep configs/bench_small.json --print-commands   # one line per run
     python -m lerobot_primenet.bench.sweep configs/bench_small.json --run BENCH METHOD SEED  # one run
     python -m lerobot_primenet.bench.sweep configs/bench_small.json --out outputs/mine  # elsewhere
+    python -m lerobot_primenet.bench.sweep configs/bench_small.json --table-only  # tabulate what is done
 
 Every run is one independent command (``--run``), so a cluster scheduler (a SLURM array, Ray) can spread
 a sweep over machines; locally ``--jobs`` runs at most that many at once (default: the core count). A
@@ -538,9 +539,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--print-commands", action="store_true", help="print one command per missing run")
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--out", default=None, help="results folder (default: the config's `out`)")
+    parser.add_argument(
+        "--table-only", action="store_true", help="tabulate the finished runs, run nothing (no data either)"
+    )
     args = parser.parse_args(argv)
     cfg = SweepConfig.load(args.config, args.out)
-    if args.run:
+    if args.table_only:
+        aggregate(cfg, args.config)
+        print((Path(cfg.out) / "table.md").read_text())
+    elif args.run:
         bench, method, seed = args.run
         print(json.dumps(run_one(cfg, bench, method, int(seed))))
     elif args.print_commands:
