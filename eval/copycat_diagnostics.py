@@ -16,6 +16,7 @@ probe of the previous action from the history embedding. One JSON per run under
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 from pathlib import Path
 
@@ -43,9 +44,15 @@ def checkpoint_of(run: Path) -> Path | None:
     return None
 
 
-def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: Path) -> dict | None:
+@functools.cache
+def _dataset(repo_id: str, root: str):
+    """Each benchmark's demonstrations are loaded once, not once per method and seed."""
     from lerobot.datasets import LeRobotDataset
 
+    return LeRobotDataset(repo_id, root=root)
+
+
+def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: Path) -> dict | None:
     from lerobot_primenet.diagnostics import load_checkpoint, run_diagnostics
 
     report_path = out / bench.name / method.name / f"seed{seed}.json"
@@ -55,9 +62,9 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
     if checkpoint is None:
         return None
     policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
-    dataset = LeRobotDataset(
+    dataset = _dataset(
         f"local/{dataset_name(bench, method.observation_keys)}",
-        root=dataset_root(cfg, bench, method.observation_keys),
+        str(dataset_root(cfg, bench, method.observation_keys)),
     )
     driving = {"accel_index": 1, "speed_key": "expert.state"} if bench.driving else {}
     report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **driving)
