@@ -9,8 +9,8 @@ this runs :func:`lerobot_primenet.diagnostics.run_diagnostics` on the benchmark'
 dataset: do(x) (history replaced by copies of the current frame; on driving also the paper's
 flip-to-brake fraction, from the recorded ``expert.state`` speed), do(zeta) for PrimeNet, and the linear
 probe of the previous action from the history embedding. One JSON per run under
-``<out>/diagnostics/`` (a run already diagnosed is not redone); the table goes to
-``eval/results/diagnostics_<sweep>/`` (``--results`` to change).
+``<out>/diagnostics/`` (a run already diagnosed on the same number of windows is not redone); the
+table goes to ``eval/results/diagnostics_<sweep>/`` (``--results`` to change).
 """
 
 from __future__ import annotations
@@ -57,7 +57,10 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
 
     report_path = out / bench.name / method.name / f"seed{seed}.json"
     if report_path.exists():
-        return json.loads(report_path.read_text())
+        cached = json.loads(report_path.read_text())
+        # A report made on another number of windows is redone, so that the table's header is true.
+        if cached.get("samples") == samples:
+            return cached
     checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
     if checkpoint is None:
         return None

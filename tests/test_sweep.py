@@ -87,6 +87,10 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 16 and "dozeta_effect" in report
     assert (tmp_path / "diag/table.md").read_text() == text + "\n"
+    # a report made on another number of windows is redone, so the table never mixes sample counts
+    copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
+    report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
+    assert report["samples"] == 24
 
 
 def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
