@@ -159,3 +159,35 @@ def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
     assert "Incomplete (mean over the finished seeds only): bc on c (1 of 3 seeds)." in text
     assert "Incomplete" not in render_table(cfg, {n: {"bc": {**entry, "seeds": 3}} for n in names})
     assert "Not run yet: c." in render_table(cfg, {n: table[n] for n in ["a", "b"]})
+
+
+def test_every_shipped_sweep_config_builds_its_policy_configs():
+    """A typo in a shipped config (an unknown method field, a policy option that does not exist) fails
+    here, not hours into a benchmark."""
+    import dataclasses
+
+    import lerobot.policies  # noqa: F401  (registers the stock policy types)
+    import pytest
+    from lerobot.configs.policies import PreTrainedConfig
+
+    import lerobot_primenet  # noqa: F401  (registers the plugin's policy types)
+    from lerobot_primenet.bench.sweep import SweepConfig
+
+    configs = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.json"))
+    assert configs
+    for path in configs:
+        cfg = SweepConfig.load(path)
+        assert len({b.name for b in cfg.benchmarks}) == len(cfg.benchmarks), path.name
+        assert len({m.name for m in cfg.methods}) == len(cfg.methods), path.name
+        assert len(cfg.seeds) >= 2 and cfg.steps > 0 and cfg.eval_episodes > 0, path.name
+        for bench in cfg.benchmarks:
+            for method in cfg.methods:
+                assert method.trainer in ("fast_train", "dagger"), (path.name, method.name)
+                if method.policy_type == "diffusion":
+                    pytest.importorskip("diffusers")
+                config_class = PreTrainedConfig.get_choice_class(method.policy_type)
+                overrides = {**bench.policy_overrides, **method.overrides}
+                fields = {f.name for f in dataclasses.fields(config_class)}
+                unknown = set(overrides) - fields
+                assert not unknown, f"{path.name}: {method.name} sets unknown options {sorted(unknown)}"
+                config_class(**overrides)
