@@ -191,3 +191,48 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
                 unknown = set(overrides) - fields
                 assert not unknown, f"{path.name}: {method.name} sets unknown options {sorted(unknown)}"
                 config_class(**overrides)
+
+
+def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
+    import pytest
+
+    from lerobot_primenet.bench.sweep import Benchmark, Method, Reference, SweepConfig, aggregate, run_dir
+
+    def finish(cfg, method, returns):
+        for seed, value in zip(cfg.seeds, returns, strict=True):
+            run = run_dir(cfg, "hopper", method, seed)
+            run.mkdir(parents=True)
+            metrics = {"avg_return": value, "pc_success": 0.0, "train_s": 1.0}
+            (run / "metrics.json").write_text(json.dumps(metrics))
+
+    benches = [Benchmark(name="hopper"), Benchmark(name="cheetah", task="HalfCheetah-v5")]
+    plugin = SweepConfig(
+        benchmarks=benches,
+        methods=[Method("bc", "bc"), Method("primenet", "primenet")],
+        out=str(tmp_path / "plugin"),
+        seeds=[0, 1],
+    )
+    finish(plugin, "bc", [100.0, 200.0])
+    finish(plugin, "primenet", [300.0, 500.0])
+    aggregate(plugin)
+    stock = SweepConfig(
+        benchmarks=benches,
+        methods=[Method("act", "act")],
+        out=str(tmp_path / "stock"),
+        seeds=[0, 1],
+        compare_with=Reference(str(tmp_path / "plugin"), ["primenet"]),
+    )
+    finish(stock, "act", [10.0, 30.0])
+    aggregate(stock)
+    text = (tmp_path / "stock/table.md").read_text()
+    assert "| act | 20 ± 10 |" in text and "| primenet (plugin) | 400 ± 100 |" in text
+    assert "| bc" not in text  # only the methods asked for
+    assert "Not run yet: cheetah." in text  # borrowed rows do not make a benchmark look run
+    # a sweep with other settings, or a method it does not have, is refused rather than compared
+    stock.steps = 5
+    with pytest.raises(ValueError, match="steps"):
+        aggregate(stock)
+    stock.steps = plugin.steps
+    stock.compare_with = Reference(str(tmp_path / "plugin"), ["fca"])
+    with pytest.raises(ValueError, match="fca"):
+        aggregate(stock)

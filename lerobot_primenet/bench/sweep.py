@@ -16,6 +16,9 @@ Demonstration datasets are recorded once per benchmark under ``<out>/datasets/``
 Config file (JSON): ``{"out": ..., "seeds": [...], "steps": ..., "batch_size": ..., "eval_episodes": ...,
 "benchmarks": [{"name", "task", "pomdp", "frames", "episode_length"?}], "methods": [{"name", "policy_type",
 "overrides"?}]}``. The same data, steps, batch size, seeds and evaluation episodes for every method.
+``"compare_with": {"results": "eval/results/bench_mujoco", "methods": ["vanilla_bc", "primenet"]}`` adds
+those methods' rows from another sweep's ``results.json`` to the table (checked to share the benchmarks,
+seeds, steps, batch size and episodes), so a sweep of stock policies is read beside the plugin's methods.
 """
 
 from __future__ import annotations
@@ -74,6 +77,14 @@ class Method:
 
 
 @dataclass
+class Reference:
+    """Rows of another sweep shown beside this one's: its results folder and which of its methods."""
+
+    results: str
+    methods: list[str]
+
+
+@dataclass
 class SweepConfig:
     benchmarks: list[Benchmark]
     methods: list[Method]
@@ -84,6 +95,7 @@ class SweepConfig:
     eval_episodes: int = 50
     eval_batch_size: int = 10
     jobs: int = 0  # parallel runs; 0 = the number of cores
+    compare_with: Reference | None = None  # rows from another sweep with the same settings
 
     @classmethod
     def load(cls, path: str | Path, out: str | Path | None = None) -> SweepConfig:
@@ -93,6 +105,8 @@ class SweepConfig:
             raw["out"] = str(out)
         raw["benchmarks"] = [Benchmark(**b) for b in raw["benchmarks"]]
         raw["methods"] = [Method(**m) for m in raw["methods"]]
+        if raw.get("compare_with") is not None:
+            raw["compare_with"] = Reference(**raw["compare_with"])
         return cls(**raw)
 
     def benchmark(self, name: str) -> Benchmark:
@@ -354,6 +368,9 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 entry["normalized_mean"] = float(returns.mean() / reference)
                 entry["normalized_std"] = float(returns.std() / reference)
             table.setdefault(bench.name, {})[method.name] = entry
+    for bench_name, rows in reference_rows(cfg).items():
+        if bench_name in table:  # beside this sweep's own runs only; "Not run yet" stays true
+            table[bench_name].update(rows)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = provenance(f"python -m lerobot_primenet.bench.sweep {cfg_path}", [])
@@ -367,6 +384,54 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
         {b.name: "success % (mean over traffic levels)" for b in cfg.benchmarks if b.driving},
     )
     return table
+
+
+SHARED_SETTINGS = ("seeds", "steps", "batch_size", "eval_episodes")
+
+
+def reference_rows(cfg: SweepConfig) -> dict:
+    """``{benchmark: {"<method> (<their folder>)": entry}}`` from ``cfg.compare_with``'s results.json.
+
+    Refuses a sweep whose seeds, steps, batch size, episodes or benchmark definitions differ: its rows
+    would not be comparable with this sweep's."""
+    ref = cfg.compare_with
+    if ref is None:
+        return {}
+    path = Path(ref.results) / "results.json"
+    if not path.exists():
+        raise FileNotFoundError(f"compare_with: {path} does not exist; tabulate that sweep first.")
+    theirs = json.loads(path.read_text())
+    their_cfg = theirs["config"]
+    for key in SHARED_SETTINGS:
+        if their_cfg[key] != getattr(cfg, key):
+            raise ValueError(
+                f"compare_with {ref.results}: its {key} is {their_cfg[key]}, this sweep's is "
+                f"{getattr(cfg, key)}; its rows would not be comparable."
+            )
+    unknown = set(ref.methods) - {m["name"] for m in their_cfg["methods"]}
+    if unknown:
+        raise ValueError(f"compare_with {ref.results}: it has no method(s) {sorted(unknown)}.")
+    their_benches = {b["name"]: b for b in their_cfg["benchmarks"]}
+    label = Path(ref.results).name
+    rows: dict = {}
+    for bench in cfg.benchmarks:
+        if bench.name not in their_benches:
+            continue
+        ours, other = asdict(bench), their_benches[bench.name]
+        differ = sorted(k for k in ours.keys() & other.keys() if ours[k] != other[k])
+        if differ:
+            raise ValueError(f"compare_with {ref.results}: benchmark {bench.name} differs in {differ}.")
+        for method in ref.methods:
+            entry = theirs["results"].get(bench.name, {}).get(method)
+            if entry is not None:
+                rows.setdefault(bench.name, {})[f"{method} ({label})"] = entry
+    return rows
+
+
+def _row_names(cfg: SweepConfig, entries: list[dict]) -> list[str]:
+    """The sweep's own methods, then any rows taken from its ``compare_with`` sweep."""
+    own = [m.name for m in cfg.methods]
+    return own + list(dict.fromkeys(n for e in entries for n in e if n not in own))
 
 
 DRIVING_METRICS = ("pc_success", "pc_timeout", "pc_collision", "pc_off_road", "progress")
@@ -398,8 +463,8 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
         f"| method | {head} | train s |",
         "|---|" + "---|" * len(DRIVING_METRICS) * len(bench.traffic_levels) + "---|",
     ]
-    for method in cfg.methods:
-        e = results.get(method.name)
+    for name in _row_names(cfg, [results]):
+        e = results.get(name)
         if e is None:
             continue
         cells = []
@@ -409,7 +474,7 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
                 f"{success['mean']:.0f} ± {success['std']:.0f} | "
                 + " | ".join(f"{e[f'{lv}/{k}']['mean']:.0f}" for k in DRIVING_METRICS[1:])
             )
-        lines.append(f"| {method.name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -457,10 +522,10 @@ def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> l
         "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |",
         "|---|" + "---|---|---|" * len(benches),
     ]
-    for method in cfg.methods:
+    for name in _row_names(cfg, [table[b.name] for b in benches]):
         cells = []
         for bench in benches:
-            e = table[bench.name].get(method.name)
+            e = table[bench.name].get(name)
             if e is None:
                 cells.append("– | – | –")
                 continue
@@ -468,7 +533,7 @@ def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> l
                 f"{e['normalized_mean']:.2f} ± {e['normalized_std']:.2f}" if "normalized_mean" in e else "–"
             )
             cells.append(f"{e['return_mean']:.0f} ± {e['return_std']:.0f} | {norm} | {e['train_s_mean']:.0f}")
-        lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines
 
 
