@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test demo demo-cli bench-small bench bench-mujoco bench-driving-small ablations clean-venv
+.PHONY: venv install test demo demo-cli bench-small bench bench-mujoco bench-mujoco-stock bench-driving-small ablations ablations-mujoco clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -52,8 +52,15 @@ bench-driving-small: install
 bench-mujoco: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco.json
 
+# Stock LeRobot ACT / Diffusion on the same benchmarks; its table borrows bench-mujoco's BC and PrimeNet rows.
+bench-mujoco-stock: install bench-mujoco
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco_stock.json
+
 ablations: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations.json
+
+ablations-mujoco: install
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations_mujoco.json
 
 clean-venv:
 	rm -rf $(VENV)
