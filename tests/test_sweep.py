@@ -159,6 +159,8 @@ def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
     assert "Incomplete (mean over the finished seeds only): bc on c (1 of 3 seeds)." in text
     assert "Incomplete" not in render_table(cfg, {n: {"bc": {**entry, "seeds": 3}} for n in names})
     assert "Not run yet: c." in render_table(cfg, {n: table[n] for n in ["a", "b"]})
+    two_methods = SweepConfig(benchmarks=cfg.benchmarks, methods=[Method("bc", "bc"), Method("fca", "fca")])
+    assert "Not run yet on a: fca." in render_table(two_methods, table)
 
 
 def test_every_shipped_sweep_config_builds_its_policy_configs():

@@ -498,8 +498,8 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
 
 
 def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
-    """Say which benchmarks have no finished run and which entries average fewer seeds than the sweep
-    names (a sweep still running, or failed runs), so a partial table cannot pass for a full one."""
+    """Say which benchmarks and methods have no finished run and which entries average fewer seeds than
+    the sweep names (a sweep still running, or failed runs), so a partial table cannot pass for a full one."""
     partial = sorted(
         f"{m} on {b} ({e['seeds']} of {len(cfg.seeds)} seeds)"
         for b, methods in table.items()
@@ -508,6 +508,10 @@ def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
     )
     missing = [b.name for b in cfg.benchmarks if b.name not in table]
     notes = [f"Not run yet: {', '.join(missing)}."] if missing else []
+    for bench in (b for b in cfg.benchmarks if b.name in table):
+        absent = [m.name for m in cfg.methods if m.name not in table[bench.name]]
+        if absent:
+            notes.append(f"Not run yet on {bench.name}: {', '.join(absent)}.")
     if partial:
         notes.append("Incomplete (mean over the finished seeds only): " + "; ".join(partial) + ".")
     return [*notes, ""] if notes else []
