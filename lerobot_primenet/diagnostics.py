@@ -24,6 +24,7 @@ Three measurements (PrimeNet paper, appendix F; FCA; PALR):
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 from pathlib import Path
 
@@ -39,6 +40,13 @@ def _observation_keys(policy) -> list[str]:
     return [key for key in features if key.startswith("observation.")]
 
 
+@functools.lru_cache(maxsize=2)
+def _windows(dataset: LeRobotDataset, deltas: tuple) -> InMemoryWindows:
+    """The dataset in memory for these deltas, shared by every checkpoint diagnosed on it (loading the
+    driving frames costs minutes; the policies of one benchmark share their history length)."""
+    return InMemoryWindows(dataset, {key: list(values) for key, values in deltas})
+
+
 def sample_windows(dataset: LeRobotDataset, policy, samples: int, seed: int) -> dict:
     """Raw (unnormalised) history windows of length n_obs_steps and (a_{t-1}, a_t) for random samples that
     have a full history inside their episode."""
@@ -46,7 +54,7 @@ def sample_windows(dataset: LeRobotDataset, policy, samples: int, seed: int) -> 
     fps = dataset.meta.fps
     deltas = {key: [i / fps for i in range(1 - n_obs, 1)] for key in _observation_keys(policy)}
     deltas["action"] = [-1 / fps, 0.0]
-    windows = InMemoryWindows(dataset, deltas)
+    windows = _windows(dataset, tuple((key, tuple(values)) for key, values in deltas.items()))
     frame_index = windows.columns["frame_index"].long()
     eligible = torch.nonzero(frame_index >= n_obs).flatten()  # no padded frame, and a real a_{t-1}
     generator = torch.Generator().manual_seed(seed)
