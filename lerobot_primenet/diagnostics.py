@@ -42,8 +42,8 @@ def _observation_keys(policy) -> list[str]:
 
 @functools.lru_cache(maxsize=2)
 def _windows(dataset: LeRobotDataset, deltas: tuple) -> InMemoryWindows:
-    """The dataset in memory for these deltas, shared by every checkpoint diagnosed on it (loading the
-    driving frames costs minutes; the policies of one benchmark share their history length)."""
+    """The dataset in memory for these deltas, shared by every checkpoint diagnosed on it: a benchmark's
+    policies share their history length, so its frames are decoded once, not once per checkpoint."""
     return InMemoryWindows(dataset, {key: list(values) for key, values in deltas})
 
 
