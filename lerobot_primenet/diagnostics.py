@@ -73,16 +73,21 @@ def actions_after_history(policy, preprocessor, postprocessor, frames: list[dict
     return postprocessor(action)
 
 
-def do_x(policy, preprocessor, postprocessor, windows: dict) -> tuple[Tensor, Tensor]:
-    """Actions for the real history and for the stationary history (current frame repeated)."""
+def do_x(policy, preprocessor, postprocessor, windows: dict, seed: int = 0) -> tuple[Tensor, Tensor]:
+    """Actions for the real history and for the stationary history (current frame repeated).
+
+    Both passes draw the same random numbers, so a sampling policy (Diffusion's denoising noise) differs
+    between them only by the history, not by its noise; the caller's random state is left as it was."""
     keys = _observation_keys(policy)
     n_obs = windows[keys[0]].shape[1]
     real = [{key: windows[key][:, t] for key in keys} for t in range(n_obs)]
     stationary = [{key: windows[key][:, -1] for key in keys} for _ in range(n_obs)]
-    return (
-        actions_after_history(policy, preprocessor, postprocessor, real),
-        actions_after_history(policy, preprocessor, postprocessor, stationary),
-    )
+    actions = []
+    with torch.random.fork_rng():
+        for frames in (real, stationary):
+            torch.manual_seed(seed)
+            actions.append(actions_after_history(policy, preprocessor, postprocessor, frames))
+    return actions[0], actions[1]
 
 
 def ridge_r2(features: Tensor, target: Tensor, seed: int, ridge: float = 1e-3) -> float:
@@ -148,7 +153,7 @@ def run_diagnostics(
         policy.config.n_action_steps = 1
     policy.eval()
     windows = sample_windows(dataset, policy, samples, seed)
-    real, stationary = do_x(policy, preprocessor, postprocessor, windows)
+    real, stationary = do_x(policy, preprocessor, postprocessor, windows, seed)
     action_std = windows["action"][:, -1].std(0) + 1e-8
     report = {
         "samples": int(real.shape[0]),

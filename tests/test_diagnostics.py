@@ -6,7 +6,7 @@ import pytest
 import torch
 from primenet_test_utils import build_policy
 
-from lerobot_primenet.diagnostics import run_diagnostics
+from lerobot_primenet.diagnostics import do_x, run_diagnostics, sample_windows
 from lerobot_primenet.modeling_baselines import BCPolicy
 
 
@@ -28,6 +28,25 @@ def test_do_x_is_zero_for_a_current_frame_policy_and_high_for_a_copycat(state_da
     report = run_diagnostics(copycat, pre, post, state_dataset, samples=50)
     assert report["dox_action_change"] > 0.5
     assert report["samples"] == 50
+
+
+class NoisyCurrentFramePolicy(BCPolicy):
+    """Hand-made sampling policy (like Diffusion): current frame plus fresh noise at every call."""
+
+    def predict(self, history, key):
+        state = history["observation.state"]
+        return state[:, -1, :3] + torch.randn(len(state), 3) + 0.0 * self.network(history)[0]
+
+
+def test_do_x_does_not_count_a_sampling_policys_noise_as_history_use(state_dataset):
+    policy, pre, post = build_policy(state_dataset, "bc")
+    policy.__class__ = NoisyCurrentFramePolicy
+    report = run_diagnostics(policy, pre, post, state_dataset, samples=50)
+    assert report["dox_action_change"] == 0.0
+    windows = sample_windows(state_dataset, policy, 20, seed=0)
+    before = torch.random.get_rng_state()
+    do_x(policy, pre, post, windows)
+    assert torch.equal(torch.random.get_rng_state(), before)  # the caller's random state is untouched
 
 
 def test_probe_reads_previous_action_information_from_the_embedding(state_dataset):
