@@ -1,20 +1,26 @@
 """DAgger (Ross, Gordon & Bagnell, AISTATS 2011): the online "upper bound" of the paper's table 2.
 
     python -m lerobot_primenet.dagger --dataset-root data/hopper --task Hopper-v5 --output-dir outputs/dagger
+    python -m lerobot_primenet.dagger --env urban_driving --dataset-root data/driving --output-dir outputs/dagger_driving
 
-Rounds of: train the learner on the aggregated dataset; roll it out in the POMDP env; label every
-visited state with the privileged expert (which sees the true state, ``info["true_observation"]``);
-append those (POMDP observation, expert action) frames to the aggregated dataset. The budget is counted
-in expert queries (the paper: 8k on MuJoCo), split evenly over the rounds; a final training pass
-follows the last aggregation.
+Rounds of: train the learner on the aggregated dataset; roll it out in the env; label every visited
+state with the privileged expert (which sees the true state, ``info["true_observation"]``: the shipped
+MuJoCo expert, or on ``urban_driving`` the rule-based driver that recorded the demonstrations); append
+those (observation as the policy sees it, expert action) frames to the aggregated dataset, in exactly
+the layout the recorder writes (:func:`lerobot_primenet.datasets.recording.recording_env`). The budget
+is counted in expert queries (the paper: 8k on MuJoCo), split evenly over the rounds; a final training
+pass follows the last aggregation.
 
 Choices the paper leaves open: the learner is any plugin policy type (default ``bc`` = BC-OH, the
 architecture every method shares); it is warm-started from the previous round rather than retrained
 from scratch (the same number of gradient steps per round either way); the learner's own action is
 executed (beta = 0 after the expert-only initial dataset); normalisation statistics stay those of the
-initial demonstrations. The aggregated dataset is a LeRobotDataset v3 copy under ``--output-dir``
-(the input dataset is never modified), so ``lerobot-train`` can train on it too. The final policy is
-saved with its processors under ``<output-dir>/pretrained_model`` for ``lerobot-eval --policy.path``.
+initial demonstrations; driving rollouts draw their traffic level per route (``--traffic mixed``, as
+the demonstrations did). The learner acts through the same observation pipeline as ``lerobot-eval``
+(``preprocess_observation``, the env processor, the policy's processors). The aggregated dataset is a
+LeRobotDataset v3 copy under ``--output-dir`` (the input dataset is never modified), so
+``lerobot-train`` can train on it too. The final policy is saved with its processors under
+``<output-dir>/pretrained_model`` for ``lerobot-eval --policy.path``.
 """
 
 from __future__ import annotations
@@ -28,12 +34,17 @@ from pathlib import Path
 import numpy as np
 import torch
 from lerobot.datasets import LeRobotDataset
+from lerobot.envs import make_env_pre_post_processors
 from lerobot.envs.utils import preprocess_observation
+from lerobot.utils.constants import ACTION
 
 from .common.cli import parse_dataclass
-from .datasets.recording import RECORDING_INFO
-from .envs import make_mujoco_pomdp_env
+from .datasets.recording import RECORDING_INFO, RecordingEnv, appending_to, recording_env
+from .envs import MujocoPOMDPEnv, UrbanDrivingEnv
+from .envs.configuration_urban_driving import TRAFFIC_CHOICES
 from .training import open_training_dataset, train_policy
+
+ENV_TYPES = ("mujoco_pomdp", "urban_driving")
 
 
 @dataclass
@@ -43,11 +54,14 @@ class DAggerArgs:
     dataset_root: str = ""  # initial expert demonstrations (LeRobotDataset v3, recorded in the POMDP env)
     repo_id: str = "local/demonstrations"  # repo id of that dataset
     output_dir: str = ""  # new folder: aggregated dataset, final checkpoint, log
-    task: str = "Hopper-v5"
-    pomdp: str = "noisy_velocity"
-    velocity_noise_std: float = 0.2
-    episode_length: int | None = None  # None = the task's time limit
-    expert: str = "shipped"  # "shipped" or the path stem of an exported expert
+    env: str = "mujoco_pomdp"  # or "urban_driving"
+    task: str = "Hopper-v5"  # mujoco_pomdp only
+    pomdp: str = "noisy_velocity"  # mujoco_pomdp only
+    velocity_noise_std: float = 0.2  # mujoco_pomdp only
+    traffic: str = "mixed"  # urban_driving only: traffic level of the learner's routes
+    episode_length: int | None = None  # None = the env's time limit
+    # MuJoCo: "shipped" or the path stem of an exported expert; driving: "shipped" = the rule-based driver
+    expert: str = "shipped"
     policy_type: str = "bc"  # the learner
     policy_overrides: dict = field(default_factory=dict)  # e.g. {"n_obs_steps": 2}
     rounds: int = 4
@@ -61,15 +75,14 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     """Run DAgger; ``expert`` overrides ``args.expert`` (any callable true state -> action)."""
     from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
 
-    from .experts.expert import Expert
-
     out = Path(args.output_dir)
     if out.exists():
         raise FileExistsError(f"{out} already exists; DAgger writes a new folder (nothing was overwritten).")
     if args.rounds < 1 or args.query_budget < args.rounds:
         raise ValueError("Need rounds >= 1 and query_budget >= rounds.")
+    env_cfg = env_config(args)
     if expert is None:
-        expert = Expert.shipped(args.task) if args.expert == "shipped" else Expert.load(args.expert)
+        expert = default_expert(args)
     torch.manual_seed(args.seed)
     root = out / "dataset"
     shutil.copytree(args.dataset_root, root)
@@ -79,10 +92,12 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     config = make_policy_config(args.policy_type, device="cpu", push_to_hub=False, **args.policy_overrides)
     policy = make_policy(config, ds_meta=initial.meta)
     preprocessor, postprocessor = make_pre_post_processors(config, dataset_stats=stats)
-    env = make_mujoco_pomdp_env(
-        args.task, args.pomdp, args.velocity_noise_std, episode_length=args.episode_length, render_mode=None
+    processors = (
+        *make_env_pre_post_processors(env_cfg=env_cfg, policy_cfg=config),
+        preprocessor,
+        postprocessor,
     )
-    task_string = f"{args.task} ({args.pomdp})"
+    rec = recording_env(env_cfg)
     log = {"args": asdict(args), "initial_frames": initial_frames, "rounds": []}
     optimizer, episode_seed = None, 100_000 + args.seed * 1000
     per_round = [
@@ -99,11 +114,10 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
             seed=args.seed + round_index,
             optimizer=optimizer,
         )
-        writer = LeRobotDataset.resume(args.repo_id, root=root)
-        queries, returns, episode_seed = collect(
-            policy, preprocessor, postprocessor, env, expert, writer, budget, task_string, episode_seed
-        )
-        writer.finalize()
+        with appending_to(args.repo_id, root) as writer:
+            queries, returns, episode_seed = collect(
+                policy, processors, rec, expert, writer, budget, episode_seed
+            )
         log["rounds"].append(
             {
                 "round": round_index,
@@ -133,33 +147,72 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     recording.write_text(json.dumps({**info, "dagger_queries": log["total_queries"]}, indent=2))
     log["final_frames"] = LeRobotDataset(args.repo_id, root=root).num_frames
     (out / "dagger_log.json").write_text(json.dumps(log, indent=2))
-    env.close()
+    rec.env.close()
     return log
 
 
+def env_config(args: DAggerArgs) -> MujocoPOMDPEnv | UrbanDrivingEnv:
+    """The env the learner is rolled out in; it must be the one the demonstrations were recorded in."""
+    length = {} if args.episode_length is None else {"episode_length": args.episode_length}
+    if args.env == "mujoco_pomdp":
+        return MujocoPOMDPEnv(
+            task=args.task, pomdp=args.pomdp, velocity_noise_std=args.velocity_noise_std, **length
+        )
+    if args.env == "urban_driving":
+        if args.traffic not in TRAFFIC_CHOICES:
+            raise ValueError(f"Unknown traffic {args.traffic!r}; choose one of {list(TRAFFIC_CHOICES)}.")
+        return UrbanDrivingEnv(traffic=args.traffic, **length)
+    raise ValueError(f"Unknown env {args.env!r}; choose one of {list(ENV_TYPES)}.")
+
+
+def default_expert(args: DAggerArgs) -> Callable[[np.ndarray], np.ndarray]:
+    """The privileged expert named by ``args.expert`` for ``args.env``."""
+    if args.env == "urban_driving":
+        from .experts.driving import DrivingExpert
+
+        if args.expert != "shipped":
+            raise ValueError(
+                f"urban_driving has one expert, the rule-based driver (expert=shipped), not {args.expert!r}."
+            )
+        return DrivingExpert()
+    from .experts.expert import Expert
+
+    return Expert.shipped(args.task) if args.expert == "shipped" else Expert.load(args.expert)
+
+
 @torch.no_grad()
-def collect(
-    policy, preprocessor, postprocessor, env, expert, writer, budget: int, task: str, episode_seed: int
-):
-    """Roll out the learner for ``budget`` steps; label each visited state with the expert."""
+def collect(policy, processors, rec: RecordingEnv, expert, writer, budget: int, episode_seed: int):
+    """Roll out the learner for ``budget`` steps; label each visited state with the expert.
+
+    ``processors`` = (env pre, env post, policy pre, policy post), applied as ``lerobot-eval`` does.
+    """
+    env_preprocessor, env_postprocessor, preprocessor, postprocessor = processors
     queries, returns = 0, []
     while queries < budget:
-        obs, info = env.reset(seed=episode_seed)
+        obs, info = rec.env.reset(seed=episode_seed)
         episode_seed += 1
         policy.reset()
         done, total = False, 0.0
         while not done and queries < budget:
             label = np.asarray(expert(info["true_observation"]), dtype=np.float32)
             queries += 1
-            writer.add_frame({"observation.state": obs["agent_pos"], "action": label, "task": task})
-            batch = preprocessor(preprocess_observation({"agent_pos": obs["agent_pos"][None]}))
-            action = postprocessor(policy.select_action(batch))[0].numpy()
-            obs, reward, terminated, truncated, info = env.step(action)
+            writer.add_frame({**rec.to_frame(obs, info), "action": label, "task": rec.task})
+            batch = env_preprocessor({**preprocess_observation(_batched(obs)), "task": [rec.task]})
+            action = postprocessor(policy.select_action(preprocessor(batch)))
+            action = env_postprocessor({ACTION: action})[ACTION][0].numpy()
+            obs, reward, terminated, truncated, info = rec.env.step(action)
             total += float(reward)
             done = terminated or truncated
         writer.save_episode()
         returns.append(round(total, 1))
     return queries, returns, episode_seed
+
+
+def _batched(obs):
+    """One env's observation as a batch of one (what a vector env returns), nested dicts included."""
+    if isinstance(obs, dict):
+        return {key: _batched(value) for key, value in obs.items()}
+    return np.asarray(obs)[None]
 
 
 def parse_args(argv: list[str] | None = None) -> DAggerArgs:

@@ -59,3 +59,59 @@ def test_dagger_aggregates_one_frame_per_expert_query(tmp_path):
     )
     with pytest.raises(FileExistsError):
         run_dagger(args, expert=expert)
+
+
+def test_dagger_on_driving_writes_recorder_frames_labelled_by_the_rule_expert(tmp_path):
+    """Driving DAgger: the learner sees the image history, the rule-based driver labels the true state,
+    and every aggregated frame has the recorder's layout (grayscale frame + privileged state)."""
+    from lerobot.datasets import LeRobotDataset
+
+    from lerobot_primenet.dagger import DAggerArgs, run_dagger
+    from lerobot_primenet.datasets import expert_actor, record_dataset
+    from lerobot_primenet.diagnostics import load_checkpoint
+    from lerobot_primenet.envs import UrbanDrivingEnv
+    from lerobot_primenet.envs.configuration_urban_driving import IMAGE_KEY
+    from lerobot_primenet.experts.driving import DrivingExpert
+
+    rule = DrivingExpert()
+    record_dataset(
+        UrbanDrivingEnv(traffic="mixed", episode_length=8),
+        expert_actor(rule),
+        "local/drive",
+        tmp_path / "demos",
+        16,
+        seed=0,
+    )
+    args = DAggerArgs(
+        dataset_root=str(tmp_path / "demos"),
+        repo_id="local/drive",
+        output_dir=str(tmp_path / "dagger"),
+        env="urban_driving",
+        episode_length=8,
+        policy_overrides={"n_obs_steps": 3},
+        rounds=2,
+        query_budget=10,
+        steps_per_round=2,
+        batch_size=8,
+    )
+    log = run_dagger(args)  # the default expert: the rule-based driver
+    assert log["total_queries"] == 10 and log["final_frames"] == 26
+    aggregated = LeRobotDataset("local/drive", root=tmp_path / "dagger/dataset")
+    assert aggregated.meta.features[IMAGE_KEY]["shape"] == (64, 128, 1)
+    assert aggregated.meta.stats[IMAGE_KEY]["mean"].shape == (1, 1, 1)  # grayscale stats stay 1-channel
+    for index in (16, 25):  # frames DAgger added: label = the rule expert on the stored true state
+        frame = aggregated[index]
+        assert frame[IMAGE_KEY].shape == (1, 64, 128)
+        expected = rule(frame["expert.state"].numpy())
+        np.testing.assert_allclose(frame["action"].numpy(), expected, atol=1e-6)
+    policy, _, _ = load_checkpoint(tmp_path / "dagger/pretrained_model")
+    assert IMAGE_KEY in policy.config.input_features and policy.config.n_obs_steps == 3
+
+
+def test_dagger_rejects_an_unknown_env_or_traffic_level():
+    from lerobot_primenet.dagger import DAggerArgs, env_config
+
+    with pytest.raises(ValueError, match="carla"):
+        env_config(DAggerArgs(env="carla"))
+    with pytest.raises(ValueError, match="rush_hour"):
+        env_config(DAggerArgs(env="urban_driving", traffic="rush_hour"))

@@ -310,9 +310,13 @@ def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[
 def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
     """``lerobot_primenet.dagger`` on the benchmark's demonstrations: rounds + 1 training passes that
     together take the sweep's ``steps``, so DAgger gets the same gradient budget as every offline method."""
-    if bench.driving:
-        raise ValueError(f"{method.name}: DAgger is implemented for mujoco_pomdp benchmarks only.")
     rounds = int(method.dagger.get("rounds", 4))
+    # the learner's rollouts: the env the demonstrations were recorded in (driving: mixed traffic)
+    env_flags = (
+        [f"--env={bench.env}", "--traffic=mixed"]
+        if bench.driving
+        else [f"--task={bench.task}", f"--pomdp={bench.pomdp}"]
+    )
     command = [
         sys.executable,
         "-m",
@@ -320,8 +324,7 @@ def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list
         f"--dataset-root={root}",
         f"--repo-id=local/{dataset_name(bench, method.observation_keys)}",
         f"--output-dir={out / 'train'}",
-        f"--task={bench.task}",
-        f"--pomdp={bench.pomdp}",
+        *env_flags,
         f"--policy-type={method.policy_type}",
         f"--policy-overrides={json.dumps(overrides)}",
         f"--rounds={rounds}",

@@ -10,7 +10,8 @@ one POMDP mode is never mistaken for another (:func:`read_recording_info`).
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,8 +85,9 @@ class DARTNoise:
 
 
 @dataclass
-class _RecordingEnv:
-    """What the recorder needs from an env type: the env, the dataset features and the frame layout."""
+class RecordingEnv:
+    """What a recorder needs from an env type: the env, the dataset features and the frame layout
+    (shared by :func:`record_dataset` and DAgger's aggregation, so both write the same frames)."""
 
     env: gym.Env
     features: dict
@@ -95,7 +97,7 @@ class _RecordingEnv:
     settings: dict
 
 
-def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
+def recording_env(env_cfg, use_videos: bool = False) -> RecordingEnv:
     if isinstance(env_cfg, MujocoPOMDPEnv):
         env = make_mujoco_pomdp_env(
             env_cfg.task,
@@ -118,7 +120,7 @@ def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
             "velocity_noise_std": env_cfg.velocity_noise_std,
             "observation_keys": list(keys),
         }
-        return _RecordingEnv(
+        return RecordingEnv(
             env,
             features,
             lambda obs, info: {OBSERVATION_KEYS[k]: obs[k] for k in keys},
@@ -145,7 +147,7 @@ def _recording_env(env_cfg, use_videos: bool) -> _RecordingEnv:
             },
         }
         # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
-        return _RecordingEnv(
+        return RecordingEnv(
             env,
             features,
             lambda obs, info: {
@@ -192,7 +194,7 @@ def record_dataset(
     if num_frames <= 0:
         raise ValueError(f"num_frames must be positive, got {num_frames}.")
     noise = DARTNoise(action_noise_std, action_noise_fraction)
-    rec = _recording_env(env_cfg, use_videos)
+    rec = recording_env(env_cfg, use_videos)
     env = rec.env
     if actor is None:
         actor = random_actor(env.action_space.low, env.action_space.high)
@@ -234,11 +236,35 @@ def record_dataset(
     return LeRobotDataset(repo_id, root=root)  # reopened read-only, with its episode index loaded
 
 
+@contextmanager
+def appending_to(repo_id: str, root: str | Path) -> Iterator[LeRobotDataset]:
+    """A recorded dataset opened to add episodes (DAgger's aggregation); finalised on exit.
+
+    LeRobot aggregates each new episode's image stats, computed on 3 channels, with the stored ones,
+    which :func:`record_dataset` narrowed to 1 for grayscale frames: they are widened back to 3 equal
+    channels while writing and narrowed again afterwards.
+    """
+    dataset = LeRobotDataset.resume(repo_id, root=root)
+    for key in _grayscale_keys(dataset.meta.features):
+        for name, value in (dataset.meta.stats or {}).get(key, {}).items():
+            if value.ndim == 3 and value.shape[0] == 1:
+                dataset.meta.stats[key][name] = np.repeat(value, 3, axis=0)
+    try:
+        yield dataset
+    finally:
+        dataset.finalize()
+        _single_channel_image_stats(Path(root), dataset.meta.features)
+
+
+def _grayscale_keys(features: dict) -> list[str]:
+    return [k for k, f in features.items() if f["dtype"] in ("image", "video") and f["shape"][-1] == 1]
+
+
 def _single_channel_image_stats(root: Path, features: dict) -> None:
     """LeRobot computes image stats on frames converted to RGB, i.e. (3, 1, 1) even for grayscale; a
     (1, H, W) frame normalised with them would broadcast to 3 channels. The 3 channels of a grayscale
     frame are equal, so keep the first."""
-    gray = [k for k, f in features.items() if f["dtype"] in ("image", "video") and f["shape"][-1] == 1]
+    gray = _grayscale_keys(features)
     if not gray:
         return
     stats = load_stats(root)
