@@ -238,3 +238,35 @@ def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
     stock.compare_with = Reference(str(tmp_path / "plugin"), ["fca"])
     with pytest.raises(ValueError, match="fca"):
         aggregate(stock)
+
+
+def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, monkeypatch):
+    """Two `--run` commands on one benchmark (parallel lanes, a cluster array) must not both record:
+    the second one waits for the first one's dataset instead of deleting its half-written folder."""
+    import threading
+    import time
+
+    from lerobot_primenet.bench import sweep as sweep_module
+
+    recordings = []
+
+    def slow_recording(bench, observation_keys, root):
+        recordings.append(root)
+        time.sleep(0.3)
+        root.mkdir()
+
+    monkeypatch.setattr(sweep_module, "_record_benchmark", slow_recording)
+    cfg = sweep_module.SweepConfig(
+        benchmarks=[sweep_module.Benchmark(name="hopper_po")], methods=[], out=str(tmp_path / "bench")
+    )
+    bench = cfg.benchmarks[0]
+    roots = []
+    threads = [
+        threading.Thread(target=lambda: roots.append(sweep_module.prepare_dataset(cfg, bench, ["agent_pos"])))
+        for _ in range(2)
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(recordings) == 1 and roots == [recordings[0]] * 2 and recordings[0].is_dir()

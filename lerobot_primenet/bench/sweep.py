@@ -24,6 +24,7 @@ seeds, steps, batch size and episodes), so a sweep of stock policies is read bes
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import shutil
@@ -134,13 +135,23 @@ def dataset_root(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]
 
 def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]) -> Path:
     """Record the benchmark's demonstrations once per set of observation keys (same seed, so the same
-    episodes; written to a temporary folder, then moved)."""
-    from ..datasets import expert_actor, record_dataset
-    from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
-
+    episodes; written to a temporary folder, then moved). Runs started side by side (``--run`` commands
+    of one sweep, a cluster array) take a file lock, so one records while the others wait for it."""
     root = dataset_root(cfg, bench, observation_keys)
     if root.exists():
         return root
+    root.parent.mkdir(parents=True, exist_ok=True)
+    with open(root.with_name(root.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not root.exists():
+            _record_benchmark(bench, observation_keys, root)
+    return root
+
+
+def _record_benchmark(bench: Benchmark, observation_keys: list[str], root: Path) -> None:
+    from ..datasets import expert_actor, record_dataset
+    from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
+
     tmp = root.with_name(root.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     if bench.driving:
@@ -170,7 +181,6 @@ def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[s
         action_noise_fraction=bench.dart_noise_fraction,
     )
     tmp.rename(root)
-    return root
 
 
 def _episode_length(bench: Benchmark) -> dict:
