@@ -56,13 +56,17 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
     from lerobot_primenet.diagnostics import load_checkpoint, run_diagnostics
 
     report_path = out / bench.name / method.name / f"seed{seed}.json"
-    if report_path.exists():
-        cached = json.loads(report_path.read_text())
-        # A report made on another number of windows is redone, so that the table's header is true.
-        if cached.get("samples") == samples:
-            return cached
+    cached = json.loads(report_path.read_text()) if report_path.exists() else None
+    # A report made on another number of windows is redone, so that the table's header is true.
+    if cached is not None and cached.get("samples") == samples:
+        return cached
     checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
     if checkpoint is None:
+        if cached is not None:  # checkpoints are not committed: dropping the row would lose a result
+            raise SystemExit(
+                f"{report_path} was made on {cached.get('samples')} windows and its run's checkpoint is "
+                f"not here to redo it on {samples}: pass --samples {cached.get('samples')}."
+            )
         return None
     policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
     dataset = _dataset(

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from pathlib import Path
+
+import pytest
 
 
 def test_sweep_runs_tabulates_and_resumes(tmp_path):
@@ -91,6 +94,12 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
+    # without the checkpoint (they are not committed) it refuses, rather than drop the row from the table
+    shutil.rmtree(out / "runs/hopper_po/bc/seed0/train")
+    table_before = (tmp_path / "diag/table.md").read_text()
+    with pytest.raises(SystemExit, match="made on 24 windows"):
+        copycat_diagnostics.main([str(path), "--samples", "32", "--results", str(tmp_path / "diag")])
+    assert (tmp_path / "diag/table.md").read_text() == table_before
 
 
 def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
