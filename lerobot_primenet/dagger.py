@@ -41,7 +41,6 @@ from lerobot.utils.constants import ACTION
 from .common.cli import parse_dataclass
 from .datasets.recording import RECORDING_INFO, RecordingEnv, appending_to, recording_env
 from .envs import MujocoPOMDPEnv, UrbanDrivingEnv
-from .envs.configuration_urban_driving import TRAFFIC_CHOICES
 from .training import open_training_dataset, train_policy
 
 ENV_TYPES = ("mujoco_pomdp", "urban_driving")
@@ -159,9 +158,7 @@ def env_config(args: DAggerArgs) -> MujocoPOMDPEnv | UrbanDrivingEnv:
             task=args.task, pomdp=args.pomdp, velocity_noise_std=args.velocity_noise_std, **length
         )
     if args.env == "urban_driving":
-        if args.traffic not in TRAFFIC_CHOICES:
-            raise ValueError(f"Unknown traffic {args.traffic!r}; choose one of {list(TRAFFIC_CHOICES)}.")
-        return UrbanDrivingEnv(traffic=args.traffic, **length)
+        return UrbanDrivingEnv(traffic=args.traffic, **length)  # it rejects an unknown traffic level
     raise ValueError(f"Unknown env {args.env!r}; choose one of {list(ENV_TYPES)}.")
 
 

@@ -40,6 +40,9 @@ from tqdm import tqdm
 
 from ..common.provenance import provenance
 
+# driving demonstrations (and DAgger's rollouts) draw one traffic level per route
+DEMONSTRATION_TRAFFIC = "mixed"
+
 
 @dataclass
 class Benchmark:
@@ -158,7 +161,7 @@ def _record_benchmark(bench: Benchmark, observation_keys: list[str], root: Path)
         from ..experts.driving import DrivingExpert
 
         actor = None if bench.demonstrator == "random" else expert_actor(DrivingExpert())
-        env_cfg = UrbanDrivingEnv(traffic="mixed", **_episode_length(bench))
+        env_cfg = UrbanDrivingEnv(traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench))
     else:
         from ..experts.expert import Expert
 
@@ -321,9 +324,9 @@ def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list
     """``lerobot_primenet.dagger`` on the benchmark's demonstrations: rounds + 1 training passes that
     together take the sweep's ``steps``, so DAgger gets the same gradient budget as every offline method."""
     rounds = int(method.dagger.get("rounds", 4))
-    # the learner's rollouts: the env the demonstrations were recorded in (driving: mixed traffic)
+    # the learner's rollouts: the env the demonstrations were recorded in
     env_flags = (
-        [f"--env={bench.env}", "--traffic=mixed"]
+        [f"--env={bench.env}", f"--traffic={DEMONSTRATION_TRAFFIC}"]
         if bench.driving
         else [f"--task={bench.task}", f"--pomdp={bench.pomdp}"]
     )
