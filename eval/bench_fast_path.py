@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -23,9 +24,9 @@ from lerobot_primenet.common.provenance import provenance
 BIN = Path(sys.executable).parent
 
 
-def timed(cmd: list[str]) -> float:
+def timed(cmd: list[str], env: dict) -> float:
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True)
+    subprocess.run(cmd, check=True, capture_output=True, env=env)
     return time.perf_counter() - start
 
 
@@ -42,6 +43,12 @@ def main(argv: list[str] | None = None) -> None:
         "--fast-long", type=int, default=5000, help="long run of the fast path (it is much faster)"
     )
     parser.add_argument("--frames", type=int, default=5000)
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=None,
+        help="OMP_NUM_THREADS for both trainers (the sweep trains with 1); default: torch's own choice",
+    )
     parser.add_argument("--out", type=Path, default=Path("eval/results"))
     args = parser.parse_args(argv)
 
@@ -74,11 +81,17 @@ def main(argv: list[str] | None = None) -> None:
         ],
         "fast_train": [sys.executable, "-m", "lerobot_primenet.fast_train", *common],
     }
+    env = dict(os.environ)
+    if args.torch_threads is not None:
+        env["OMP_NUM_THREADS"] = str(args.torch_threads)
+    threads = (
+        "torch's default threads" if args.torch_threads is None else f"{args.torch_threads} torch thread(s)"
+    )
     rows = {}
     for name, cmd in trainers.items():
         long = args.fast_long if name == "fast_train" else args.long
         times = {
-            steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"])
+            steps: timed([*cmd, f"--steps={steps}", f"--output_dir={work / f'{name}_{steps}'}"], env)
             for steps in (args.short, long)
         }
         seconds = times[long] - times[args.short]
@@ -90,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
         "\n".join(
             [
                 f"Training throughput, {args.policy} on {args.frames} Hopper frames, batch {args.batch_size} "
-                f"(lerobot-train with {args.num_workers} loader workers), one run",
+                f"(lerobot-train with {args.num_workers} loader workers; {threads}), one run",
                 "",
                 "| trainer | samples/s |",
                 "|---|---|",
