@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test demo demo-cli bench-small bench bench-mujoco bench-mujoco-stock bench-driving-small ablations ablations-mujoco clean-venv
+.PHONY: venv install test demo demo-cli bench-small bench bench-mujoco bench-mujoco-stock bench-driving-small bench-driving-stock ablations ablations-mujoco clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -45,9 +45,16 @@ bench-small: install
 bench: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_full.json
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_small.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_stock.json
 
 bench-driving-small: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_small.json
+
+# Stock LeRobot ACT / Diffusion / VQ-BeT (ResNet-18 backbones) on the small driving benchmark's data and
+# budget; its table borrows bench-driving-small's BC and PrimeNet rows.
+bench-driving-stock: install bench-driving-small
+	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_stock.json
 
 bench-mujoco: install
 	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco.json

@@ -70,8 +70,8 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
         return None
     policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
     dataset = _dataset(
-        f"local/{dataset_name(bench, method.observation_keys)}",
-        str(dataset_root(cfg, bench, method.observation_keys)),
+        f"local/{dataset_name(bench, method)}",
+        str(dataset_root(cfg, bench, method)),
     )
     driving = {"accel_index": 1, "speed_key": "expert.state"} if bench.driving else {}
     report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **driving)

@@ -17,6 +17,7 @@ checkpoint afterwards. Single process, no accelerate.
 import csv
 import logging
 import time
+from pathlib import Path
 
 import torch
 from lerobot.common.train_utils import get_step_checkpoint_dir, save_checkpoint, update_last_checkpoint
@@ -49,37 +50,30 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
     log_path = cfg.output_dir / "train_log.csv"
     policy.train()
     start, info = time.perf_counter(), {}
-    with open(log_path, "w", newline="") as log_file:
-        writer = None
-        progress = trange(1, cfg.steps + 1, desc="fast_train", mininterval=5)
-        for step in progress:
-            batch = preprocessor(windows.sample(cfg.batch_size, generator))
-            loss, info = policy.forward(batch)
-            optimizer.zero_grad()
-            loss.backward()
-            if clip:
-                torch.nn.utils.clip_grad_norm_(policy.parameters(), clip)
-            optimizer.step()
-            if scheduler is not None:
-                scheduler.step()
-            if step % cfg.log_freq == 0 or step == cfg.steps:
-                row = {
-                    "step": step,
-                    "loss": loss.item(),
-                    **(info or {}),
-                    "time_s": time.perf_counter() - start,
-                }
-                if writer is None:
-                    writer = csv.DictWriter(log_file, fieldnames=list(row))
-                    writer.writeheader()
-                writer.writerow(row)
-                progress.set_postfix(loss=f"{loss.item():.4f}")
-            if cfg.save_checkpoint and (step % cfg.save_freq == 0 or step == cfg.steps):
-                checkpoint_dir = get_step_checkpoint_dir(cfg.output_dir, cfg.steps, step)
-                save_checkpoint(
-                    checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor
-                )
-                update_last_checkpoint(checkpoint_dir)
+    rows: list[dict] = []
+    progress = trange(1, cfg.steps + 1, desc="fast_train", mininterval=5)
+    for step in progress:
+        batch = preprocessor(windows.sample(cfg.batch_size, generator))
+        loss, info = policy.forward(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        if clip:
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), clip)
+        optimizer.step()
+        if scheduler is not None:
+            scheduler.step()
+        if step % cfg.log_freq == 0 or step == cfg.steps:
+            rows.append(
+                {"step": step, "loss": loss.item(), **(info or {}), "time_s": time.perf_counter() - start}
+            )
+            write_log(log_path, rows)
+            progress.set_postfix(loss=f"{loss.item():.4f}")
+        if cfg.save_checkpoint and (step % cfg.save_freq == 0 or step == cfg.steps):
+            checkpoint_dir = get_step_checkpoint_dir(cfg.output_dir, cfg.steps, step)
+            save_checkpoint(
+                checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor
+            )
+            update_last_checkpoint(checkpoint_dir)
     seconds = time.perf_counter() - start
     return {
         "steps": cfg.steps,
@@ -88,6 +82,17 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
         "final_loss": loss.item(),
         **(info or {}),
     }
+
+
+def write_log(path: Path, rows: list[dict]) -> None:
+    """The training log as CSV, rewritten at each log step (a few dozen rows): a policy's loss terms can
+    change during training (VQ-BeT reports its VQ-VAE's, then its GPT's), so the columns are the union
+    of every row's keys and a row leaves the others empty."""
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    with open(path, "w", newline="") as log_file:
+        writer = csv.DictWriter(log_file, fieldnames=columns, restval="")
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 @parser.wrap()

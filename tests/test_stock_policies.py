@@ -1,5 +1,6 @@
-"""Stock LeRobot policies (ACT, Diffusion) train and evaluate in the benchmark on the same MuJoCo data,
-exposed as observation.state + observation.environment_state (which they require without cameras)."""
+"""Stock LeRobot policies (ACT, Diffusion, VQ-BeT) train and evaluate in the benchmark on the same data:
+MuJoCo exposed as observation.state + observation.environment_state (which they require without
+cameras), driving frames in 3 channels beside a blank state."""
 
 from __future__ import annotations
 
@@ -73,3 +74,99 @@ def test_act_and_diffusion_run_through_the_sweep(tmp_path):
     for name in ("act", "diffusion"):
         metrics = json.loads((tmp_path / f"bench/runs/hopper/{name}/seed0/metrics.json").read_text())
         assert metrics["n_episodes"] == 1
+
+
+def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
+    """The driving frames go to the stock policies' torchvision backbones as 3 channels, with the blank
+    state Diffusion and VQ-BeT require; evaluation reads that layout back from each checkpoint."""
+    from lerobot.datasets import LeRobotDataset
+
+    from lerobot_primenet.bench.evaluate import driving_observation_layout
+    from lerobot_primenet.bench.sweep import sweep
+    from lerobot_primenet.diagnostics import load_checkpoint
+
+    stock = {"image_channels": 3, "blank_state": True}
+    config = {
+        "out": str(tmp_path / "bench"),
+        "seeds": [0],
+        "steps": 4,
+        "batch_size": 4,
+        "eval_episodes": 1,
+        "eval_batch_size": 1,
+        "benchmarks": [
+            {
+                "name": "driving",
+                "env": "urban_driving",
+                "frames": 60,
+                "episode_length": 20,
+                "demonstrator": "rule",
+                "policy_overrides": {"n_obs_steps": 7},
+                "traffic_levels": ["empty"],
+            }
+        ],
+        "methods": [
+            {
+                "name": "act",
+                "policy_type": "act",
+                "env_overrides": stock,
+                "overrides": {
+                    "n_obs_steps": 1,
+                    "chunk_size": 5,
+                    "n_action_steps": 1,
+                    "dim_model": 32,
+                    "n_heads": 2,
+                    "dim_feedforward": 64,
+                    "n_encoder_layers": 1,
+                    "n_decoder_layers": 1,
+                    "pretrained_backbone_weights": None,
+                },
+            },
+            {
+                "name": "diffusion",
+                "policy_type": "diffusion",
+                "env_overrides": stock,
+                "overrides": {
+                    "n_obs_steps": 2,
+                    "horizon": 8,
+                    "n_action_steps": 4,
+                    "down_dims": [16, 32],
+                    "num_inference_steps": 3,
+                    "crop_shape": [56, 112],
+                    "pretrained_backbone_weights": None,
+                },
+            },
+            {
+                "name": "vqbet",
+                "policy_type": "vqbet",
+                "env_overrides": stock,
+                "overrides": {
+                    "n_obs_steps": 2,
+                    "crop_shape": [56, 112],
+                    "n_vqvae_training_steps": 2,  # then 2 steps of its GPT: both phases run
+                    "gpt_n_layer": 1,
+                    "gpt_n_head": 2,
+                    "gpt_input_dim": 32,
+                    "gpt_output_dim": 32,
+                    "gpt_hidden_dim": 32,
+                    "pretrained_backbone_weights": None,
+                },
+            },
+        ],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(config))
+    table = sweep(path, jobs=2)
+    assert set(table["driving"]) == {"act", "diffusion", "vqbet"}
+    name = "driving__blank_state=true__image_channels=3"
+    item = LeRobotDataset(f"local/{name}", root=tmp_path / "bench/datasets" / name)[5]
+    frame = item["observation.images.top"]
+    assert frame.shape == (3, 64, 128) and (frame == frame[:1]).all()  # grayscale in 3 channels
+    assert (item["observation.state"] == 0).all()
+    for method in ("act", "diffusion", "vqbet"):
+        run = tmp_path / f"bench/runs/driving/{method}/seed0"
+        metrics = json.loads((run / "metrics.json").read_text())
+        assert metrics["levels"]["empty"]["n_episodes"] == 1
+        policy, _, _ = load_checkpoint(run / "train/checkpoints/last/pretrained_model")
+        assert driving_observation_layout(policy.config) == stock
+    header = (tmp_path / "bench/runs/driving/vqbet/seed0/train/train_log.csv").read_text().splitlines()[0]
+    assert "recon_l1_error" in header and "classification_loss" in header  # VQ-VAE phase, then GPT phase

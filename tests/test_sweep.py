@@ -259,7 +259,7 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
 
     recordings = []
 
-    def slow_recording(bench, observation_keys, root):
+    def slow_recording(bench, method, root):
         recordings.append(root)
         time.sleep(0.3)
         root.mkdir()
@@ -268,10 +268,10 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
     cfg = sweep_module.SweepConfig(
         benchmarks=[sweep_module.Benchmark(name="hopper_po")], methods=[], out=str(tmp_path / "bench")
     )
-    bench = cfg.benchmarks[0]
+    bench, method = cfg.benchmarks[0], sweep_module.Method(name="bc", policy_type="bc")
     roots = []
     threads = [
-        threading.Thread(target=lambda: roots.append(sweep_module.prepare_dataset(cfg, bench, ["agent_pos"])))
+        threading.Thread(target=lambda: roots.append(sweep_module.prepare_dataset(cfg, bench, method)))
         for _ in range(2)
     ]
     for thread in threads:

@@ -220,6 +220,24 @@ def test_driving_recording_loads_with_a_frame_history(tmp_path):
     assert info["env_type"] == "urban_driving" and info["dart_action_noise"]["fraction"] == 0.1
 
 
+def test_three_channel_frames_and_blank_state_for_stock_policies():
+    """The same grayscale frame in three channels, and a state that is always 0: the layout stock
+    policies' torchvision backbones (and Diffusion's / VQ-BeT's required state) take, with no more
+    information than the one-channel frame."""
+    gray = make_urban_driving_env(traffic="regular")
+    stock = make_urban_driving_env(traffic="regular", image_channels=3, blank_state=True)
+    cfg = UrbanDrivingEnv(image_channels=3, blank_state=True)
+    assert cfg.features["pixels/top"].shape == (64, 128, 3) and cfg.features["agent_pos"].shape == (1,)
+    assert cfg.features_map["agent_pos"] == "observation.state"
+    assert "agent_pos" not in UrbanDrivingEnv().features
+    (g, _), (s, _) = gray.reset(seed=4), stock.reset(seed=4)
+    for _ in range(3):
+        assert stock.observation_space.contains(s)
+        assert s["pixels"]["top"].shape == (64, 128, 3) and (s["pixels"]["top"] == g["pixels"]["top"]).all()
+        assert (s["agent_pos"] == 0).all() and "agent_pos" not in g
+        g, s = gray.step(np.array([0.0, 1.0]))[0], stock.step(np.array([0.0, 1.0]))[0]
+
+
 def test_config_errors_name_the_problem():
     with pytest.raises(ValueError, match="traffic"):
         UrbanDrivingEnv(traffic="rush_hour")
@@ -229,6 +247,10 @@ def test_config_errors_name_the_problem():
         make_urban_driving_env(light_mode="blinking")
     with pytest.raises(ValueError, match="Unknown urban driving option"):
         make_urban_driving_env(lanes_count=3)
+    with pytest.raises(ValueError, match="image_channels"):
+        UrbanDrivingEnv(image_channels=2)
+    with pytest.raises(ValueError, match="image_channels"):
+        make_urban_driving_env(image_channels=4)
     env = UrbanCorridorEnv({"traffic": "empty"})
     with pytest.raises(RuntimeError, match="reset"):
         env.reset(seed=0)

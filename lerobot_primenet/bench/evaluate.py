@@ -17,9 +17,11 @@ from pathlib import Path
 import torch
 from lerobot.envs import make_env_pre_post_processors
 from lerobot.scripts.lerobot_eval import eval_policy
+from lerobot.utils.constants import OBS_STATE
 
 from ..diagnostics import load_checkpoint
 from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
+from ..envs.configuration_urban_driving import IMAGE_KEY as DRIVING_IMAGE_KEY
 from ..envs.configuration_urban_driving import TRAFFIC_LEVELS
 
 
@@ -87,13 +89,31 @@ def route_summary(routes: list[dict]) -> dict:
 def evaluate_driving(
     checkpoint: str | Path, n_episodes: int, batch_size: int, seed: int, levels=TRAFFIC_LEVELS, **env_options
 ) -> dict:
-    """NoCrash-style: ``n_episodes`` seeded routes at each traffic level (the same routes for every policy)."""
+    """NoCrash-style: ``n_episodes`` seeded routes at each traffic level (the same routes for every policy).
+
+    The observation layout (grayscale or 3-channel frames, a blank state or none) is the one the
+    policy was trained on, read from its input features unless ``env_options`` name it."""
     loaded = load_checkpoint(checkpoint)
+    env_options = {**driving_observation_layout(loaded[0].config), **env_options}
     return {
         level: evaluate_checkpoint(
             checkpoint, UrbanDrivingEnv(traffic=level, **env_options), n_episodes, batch_size, seed, loaded
         )
         for level in levels
+    }
+
+
+def driving_observation_layout(policy_config) -> dict:
+    """``UrbanDrivingEnv`` options matching a policy's inputs: ``image_channels`` from its frame's
+    shape (C, H, W), ``blank_state`` if it takes ``observation.state``."""
+    features = policy_config.input_features
+    if DRIVING_IMAGE_KEY not in features:
+        raise ValueError(
+            f"The policy has no {DRIVING_IMAGE_KEY!r} input (it has {sorted(features)}): not a driving policy."
+        )
+    return {
+        "image_channels": int(features[DRIVING_IMAGE_KEY].shape[0]),
+        "blank_state": OBS_STATE in features,
     }
 
 

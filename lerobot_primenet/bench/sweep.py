@@ -73,6 +73,10 @@ class Method:
     # ["agent_pos"] = observation.state (the plugin's methods); stock ACT needs ["environment_state"],
     # Diffusion ["agent_pos", "environment_state"]. The same observations either way.
     observation_keys: list[str] = field(default_factory=lambda: ["agent_pos"])
+    # Extra env-config fields the demonstrations are recorded with (a dataset of their own), e.g. on
+    # driving {"image_channels": 3, "blank_state": true} for stock policies with torchvision backbones
+    # that also require observation.state. Evaluation reads the same layout from the checkpoint.
+    env_overrides: dict = field(default_factory=dict)
     # "fast_train" (offline BC on the demonstrations) or "dagger" (lerobot_primenet.dagger: online, with
     # expert queries; its training passes together take the sweep's `steps`); `dagger` holds DAggerArgs
     # fields such as {"rounds": 4, "query_budget": 8000}.
@@ -124,34 +128,34 @@ def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:
     return Path(cfg.out) / "runs" / bench / method / f"seed{seed}"
 
 
-def dataset_name(bench: Benchmark, observation_keys: list[str]) -> str:
-    return (
-        bench.name
-        if list(observation_keys) == ["agent_pos"]
-        else f"{bench.name}__{'+'.join(observation_keys)}"
-    )
+def dataset_name(bench: Benchmark, method: Method) -> str:
+    """One dataset per observation layout: the default one (``agent_pos``, no env overrides) is named
+    after the benchmark, others get the keys and overrides appended."""
+    parts = [] if list(method.observation_keys) == ["agent_pos"] else ["+".join(method.observation_keys)]
+    parts += [f"{k}={json.dumps(v)}" for k, v in sorted(method.env_overrides.items())]
+    return "__".join([bench.name, *parts])
 
 
-def dataset_root(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]) -> Path:
-    return Path(cfg.out) / "datasets" / dataset_name(bench, observation_keys)
+def dataset_root(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
+    return Path(cfg.out) / "datasets" / dataset_name(bench, method)
 
 
-def prepare_dataset(cfg: SweepConfig, bench: Benchmark, observation_keys: list[str]) -> Path:
-    """Record the benchmark's demonstrations once per set of observation keys (same seed, so the same
+def prepare_dataset(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
+    """Record the benchmark's demonstrations once per observation layout (same seed, so the same
     episodes; written to a temporary folder, then moved). Runs started side by side (``--run`` commands
     of one sweep, a cluster array) take a file lock, so one records while the others wait for it."""
-    root = dataset_root(cfg, bench, observation_keys)
+    root = dataset_root(cfg, bench, method)
     if root.exists():
         return root
     root.parent.mkdir(parents=True, exist_ok=True)
     with open(root.with_name(root.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
         if not root.exists():
-            _record_benchmark(bench, observation_keys, root)
+            _record_benchmark(bench, method, root)
     return root
 
 
-def _record_benchmark(bench: Benchmark, observation_keys: list[str], root: Path) -> None:
+def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
     from ..datasets import expert_actor, record_dataset
     from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
 
@@ -161,7 +165,9 @@ def _record_benchmark(bench: Benchmark, observation_keys: list[str], root: Path)
         from ..experts.driving import DrivingExpert
 
         actor = None if bench.demonstrator == "random" else expert_actor(DrivingExpert())
-        env_cfg = UrbanDrivingEnv(traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench))
+        env_cfg = UrbanDrivingEnv(
+            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **method.env_overrides
+        )
     else:
         from ..experts.expert import Expert
 
@@ -170,12 +176,13 @@ def _record_benchmark(bench: Benchmark, observation_keys: list[str], root: Path)
             task=bench.task,
             pomdp=bench.pomdp,
             episode_length=bench.episode_length,
-            observation_keys=observation_keys,
+            observation_keys=method.observation_keys,
+            **method.env_overrides,
         )
     record_dataset(
         env_cfg,
         actor,
-        f"local/{dataset_name(bench, observation_keys)}",
+        f"local/{dataset_name(bench, method)}",
         tmp,
         bench.frames,
         seed=0,
@@ -201,7 +208,7 @@ def run_command(
 
 def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out: Path) -> tuple[Path, float]:
     """Start the run folder afresh, write its config and train; returns the checkpoint and the wall time."""
-    root = prepare_dataset(cfg, bench, method.observation_keys)
+    root = prepare_dataset(cfg, bench, method)
     shutil.rmtree(out, ignore_errors=True)  # a run that did not finish training: start it over
     out.mkdir(parents=True)
     (out / "config.json").write_text(
@@ -265,6 +272,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             eval_seed,
             bench.traffic_levels,
             **_episode_length(bench),
+            **method.env_overrides,
         )
         metrics = {
             "benchmark": bench_name,
@@ -283,6 +291,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         episode_length=bench.episode_length,
         render_every=0,
         observation_keys=method.observation_keys,
+        **method.env_overrides,
     )
     evaluation = evaluate_checkpoint(
         checkpoint, env_cfg, cfg.eval_episodes, cfg.eval_batch_size, seed=eval_seed
@@ -305,7 +314,7 @@ def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[
         f"--policy.type={method.policy_type}",
         "--policy.device=cpu",
         "--policy.push_to_hub=false",
-        f"--dataset.repo_id=local/{dataset_name(bench, method.observation_keys)}",
+        f"--dataset.repo_id=local/{dataset_name(bench, method)}",
         f"--dataset.root={root}",
         "--dataset.use_imagenet_stats=false",
         f"--steps={cfg.steps}",
@@ -335,7 +344,7 @@ def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list
         "-m",
         "lerobot_primenet.dagger",
         f"--dataset-root={root}",
-        f"--repo-id=local/{dataset_name(bench, method.observation_keys)}",
+        f"--repo-id=local/{dataset_name(bench, method)}",
         f"--output-dir={out / 'train'}",
         *env_flags,
         f"--policy-type={method.policy_type}",
@@ -586,8 +595,8 @@ def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:
 def sweep(cfg_path: str | Path, jobs: int | None = None, out: str | Path | None = None) -> dict:
     cfg = SweepConfig.load(cfg_path, out)
     for bench in cfg.benchmarks:
-        for keys in {tuple(m.observation_keys) for m in cfg.methods}:
-            prepare_dataset(cfg, bench, list(keys))
+        for method in {dataset_name(bench, m): m for m in cfg.methods}.values():
+            prepare_dataset(cfg, bench, method)
     todo = [
         (b.name, m.name, s)
         for b in cfg.benchmarks

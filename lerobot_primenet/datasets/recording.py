@@ -130,11 +130,11 @@ def recording_env(env_cfg, use_videos: bool = False) -> RecordingEnv:
         )
     if isinstance(env_cfg, UrbanDrivingEnv):
         env = env_cfg.make(render_mode=None)
-        h, w = env_cfg.frame_height, env_cfg.frame_width
+        h, w, c = env_cfg.frame_height, env_cfg.frame_width, env_cfg.image_channels
         features = {
             URBAN_IMAGE_KEY: {
                 "dtype": "video" if use_videos else "image",
-                "shape": (h, w, 1),
+                "shape": (h, w, c),
                 "names": ["height", "width", "channels"],
             },
             "action": _action_feature(["steer", "accel"]),
@@ -146,14 +146,24 @@ def recording_env(env_cfg, use_videos: bool = False) -> RecordingEnv:
                 "names": list(PRIVILEGED_FEATURES),
             },
         }
-        # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
+        if env_cfg.blank_state:
+            features[OBSERVATION_KEYS["agent_pos"]] = {"dtype": "float32", "shape": (1,), "names": ["blank"]}
+
+        def frame(obs: dict, info: dict) -> dict:
+            top = obs["pixels"]["top"]
+            # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
+            row = {
+                URBAN_IMAGE_KEY: PIL.Image.fromarray(top[..., 0], mode="L") if c == 1 else top,
+                EXPERT_STATE_KEY: np.asarray(info["true_observation"], dtype=np.float32),
+            }
+            if env_cfg.blank_state:
+                row[OBSERVATION_KEYS["agent_pos"]] = obs["agent_pos"]
+            return row
+
         return RecordingEnv(
             env,
             features,
-            lambda obs, info: {
-                URBAN_IMAGE_KEY: PIL.Image.fromarray(obs["pixels"]["top"][..., 0], mode="L"),
-                EXPERT_STATE_KEY: np.asarray(info["true_observation"], dtype=np.float32),
-            },
+            frame,
             lambda obs: obs["pixels"]["top"],
             env.unwrapped.task_description,
             {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[URBAN_IMAGE_KEY]["dtype"]},

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs import EnvConfig
-from lerobot.utils.constants import ACTION, OBS_IMAGES
+from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
 GYM_ID = "lerobot_primenet/UrbanDriving-v0"
 TRAFFIC_LEVELS = ("empty", "regular", "dense")  # CARLA NoCrash's
@@ -20,6 +20,7 @@ TRAFFIC_CHOICES = (*TRAFFIC_LEVELS, "mixed")
 # DART noise of the driving demonstrations: bursts on 10% of the steps (recorder and expert benchmark)
 DRIVING_DART_NOISE = {"std": 0.4, "fraction": 0.1}
 LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
+IMAGE_CHANNEL_CHOICES = (1, 3)  # grayscale, or grayscale repeated for torchvision (ImageNet-style) backbones
 IMAGE_KEY = f"{OBS_IMAGES}.top"
 # Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
 PRIVILEGED_FEATURES = (
@@ -48,6 +49,10 @@ class UrbanDrivingEnv(EnvConfig):
         episode_length: route time limit in steps (``time_limit_s`` x fps).
         frame_height / frame_width: the observed frame [px]; ``scaling`` [px/m] sets how far ahead it sees.
         render_scale: videos are this many times the frame size, in colour.
+        image_channels: 1 (grayscale, what the plugin's policies read) or 3 (the same grayscale frame in
+            three channels, for stock LeRobot policies whose torchvision backbones expect RGB).
+        blank_state: add ``observation.state`` = [0.0] (always): Diffusion and VQ-BeT cannot be built
+            without a state; a constant one carries no information the image does not.
     """
 
     task: str | None = "UrbanCorridor"
@@ -59,6 +64,8 @@ class UrbanDrivingEnv(EnvConfig):
     frame_width: int = 128
     scaling: float = 2.5
     render_scale: int = 3
+    image_channels: int = 1
+    blank_state: bool = False
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "pixels/top": IMAGE_KEY})
 
@@ -75,12 +82,19 @@ class UrbanDrivingEnv(EnvConfig):
             raise ValueError(f"`env.fps` must divide the 15 Hz simulation (1, 3, 5 or 15), got {self.fps}.")
         if self.episode_length <= 0:
             raise ValueError(f"`env.episode_length` must be positive, got {self.episode_length}.")
+        if self.image_channels not in IMAGE_CHANNEL_CHOICES:
+            raise ValueError(
+                f"`env.image_channels` must be one of {list(IMAGE_CHANNEL_CHOICES)}, got {self.image_channels}."
+            )
         self.features = {
             ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(2,)),
             "pixels/top": PolicyFeature(
-                type=FeatureType.VISUAL, shape=(self.frame_height, self.frame_width, 1)
+                type=FeatureType.VISUAL, shape=(self.frame_height, self.frame_width, self.image_channels)
             ),
         }
+        if self.blank_state:
+            self.features["agent_pos"] = PolicyFeature(type=FeatureType.STATE, shape=(1,))
+            self.features_map.setdefault("agent_pos", OBS_STATE)
         register_gym_env()
 
     @property
@@ -99,6 +113,8 @@ class UrbanDrivingEnv(EnvConfig):
             "frame_width": self.frame_width,
             "scaling": self.scaling,
             "render_scale": self.render_scale,
+            "image_channels": self.image_channels,
+            "blank_state": self.blank_state,
         }
 
     @property

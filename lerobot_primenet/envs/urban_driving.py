@@ -27,7 +27,7 @@ from highway_env.envs.common.observation import ObservationType
 from highway_env.road.graphics import RoadGraphics, WorldSurface
 from highway_env.road.road import RoadNetwork
 
-from .configuration_urban_driving import TRAFFIC_CHOICES, TRAFFIC_LEVELS
+from .configuration_urban_driving import IMAGE_CHANNEL_CHOICES, TRAFFIC_CHOICES, TRAFFIC_LEVELS
 from .urban_corridor import (
     GREEN,
     LANE_WIDTH,
@@ -68,15 +68,28 @@ LUMINANCE = np.array([0.2989, 0.5870, 0.1140])
 
 
 class _FrameObservation(ObservationType):
-    """The env's observation: one top-down grayscale frame, LeRobot-style ``{"pixels": {"top": ...}}``."""
+    """The env's observation: one top-down grayscale frame, LeRobot-style ``{"pixels": {"top": ...}}``.
+
+    ``image_channels=3`` repeats the grayscale frame in three channels (the input torchvision backbones
+    of stock LeRobot policies are built for; no colour is added). ``blank_state`` adds ``agent_pos``, a
+    one-element state that is always 0: Diffusion and VQ-BeT cannot be built without
+    ``observation.state``, and a constant one gives them the architecture without any information the
+    other methods lack."""
 
     def space(self) -> gym.spaces.Space:
         h, w = self.env.frame_shape
-        frame = gym.spaces.Box(0, 255, shape=(h, w, 1), dtype=np.uint8)
-        return gym.spaces.Dict({"pixels": gym.spaces.Dict({"top": frame})})
+        frame = gym.spaces.Box(0, 255, shape=(h, w, self.env.config["image_channels"]), dtype=np.uint8)
+        spaces = {"pixels": gym.spaces.Dict({"top": frame})}
+        if self.env.config["blank_state"]:
+            spaces["agent_pos"] = gym.spaces.Box(0.0, 0.0, shape=(1,), dtype=np.float32)
+        return gym.spaces.Dict(spaces)
 
     def observe(self) -> dict:
-        return {"pixels": {"top": self.env.render_frame()[..., None]}}
+        frame = np.repeat(self.env.render_frame()[..., None], self.env.config["image_channels"], axis=-1)
+        obs = {"pixels": {"top": frame}}
+        if self.env.config["blank_state"]:
+            obs["agent_pos"] = np.zeros(1, dtype=np.float32)
+        return obs
 
 
 class UrbanCorridorEnv(AbstractEnv):
@@ -109,6 +122,8 @@ class UrbanCorridorEnv(AbstractEnv):
                 "scaling": 2.5,  # [px/m]: 51 m of road in view, ~47 m ahead of the ego
                 "ego_position": 0.07,  # the ego's place along the frame (0 = rear edge)
                 "render_scale": 3,  # env.render() (videos) is this many times the frame size, in colour
+                "image_channels": 1,  # 1 = grayscale; 3 = the same frame in 3 channels (torchvision backbones)
+                "blank_state": False,  # add agent_pos = [0.0] (policies that require observation.state)
             }
         )
         return config
@@ -131,6 +146,10 @@ class UrbanCorridorEnv(AbstractEnv):
             )
         if c["light_mode"] not in LIGHT_MODES:
             raise ValueError(f"Unknown light_mode {c['light_mode']!r}; choose one of {list(LIGHT_MODES)}.")
+        if c["image_channels"] not in IMAGE_CHANNEL_CHOICES:
+            raise ValueError(
+                f"image_channels must be one of {list(IMAGE_CHANNEL_CHOICES)}, got {c['image_channels']!r}."
+            )
         if c["simulation_frequency"] % c["policy_frequency"]:
             raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
 
