@@ -274,3 +274,31 @@ def test_fast_path_windows_equal_lerobot_dataset_on_grayscale_driving_frames(tmp
     fast = InMemoryWindows(LeRobotDataset("local/d", root=tmp_path / "d"), deltas)
     indices = [0, 3, 19, 20, 21, 44]
     assert_same_batch(default_collate([reference[i] for i in indices]), fast.batch(torch.tensor(indices)))
+
+
+def test_recorder_cli_writes_the_stock_policy_layout_and_refuses_it_off_driving(tmp_path):
+    from lerobot.datasets import LeRobotDataset
+
+    from lerobot_primenet.datasets.__main__ import main
+
+    root = tmp_path / "stock"
+    main(
+        [
+            "--env",
+            "urban_driving",
+            "--frames",
+            "12",
+            "--image-channels",
+            "3",
+            "--blank-state",
+            "--root",
+            str(root),
+        ]
+    )
+    dataset = LeRobotDataset("local/stock", root=root)
+    assert list(dataset.meta.features["observation.images.top"]["shape"]) == [64, 128, 3]
+    assert list(dataset.meta.features["observation.state"]["shape"]) == [1]
+    assert read_recording_info(root)["image_channels"] == 3 and read_recording_info(root)["blank_state"]
+    with pytest.raises(SystemExit):
+        main(["--task", "Hopper-v5", "--blank-state", "--frames", "5", "--root", str(tmp_path / "h")])
+    assert not (tmp_path / "h").exists()

@@ -15,7 +15,12 @@ import argparse
 from pathlib import Path
 
 from ..envs import POMDP_MODES, MujocoPOMDPEnv, UrbanDrivingEnv
-from ..envs.configuration_urban_driving import DRIVING_DART_NOISE, LIGHT_MODE_CHOICES, TRAFFIC_CHOICES
+from ..envs.configuration_urban_driving import (
+    DRIVING_DART_NOISE,
+    IMAGE_CHANNEL_CHOICES,
+    LIGHT_MODE_CHOICES,
+    TRAFFIC_CHOICES,
+)
 from ..experts.expert import Expert, list_shipped
 from .recording import expert_actor, record_dataset
 
@@ -46,17 +51,36 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--traffic", default="mixed", choices=TRAFFIC_CHOICES, help="driving traffic level")
     parser.add_argument("--light-mode", default="approach", choices=LIGHT_MODE_CHOICES)
+    parser.add_argument(
+        "--image-channels",
+        type=int,
+        default=1,
+        choices=IMAGE_CHANNEL_CHOICES,
+        help="driving: 3 = the grayscale frame in 3 channels (stock policies' torchvision backbones)",
+    )
+    parser.add_argument(
+        "--blank-state",
+        action="store_true",
+        help="driving: add observation.state = [0.0] (Diffusion and VQ-BeT require a state)",
+    )
     parser.add_argument("--video", action="store_true", help="store frames as video (default: PNG images)")
     parser.add_argument("--root", type=Path, required=True, help="new dataset folder (must not exist)")
     parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/<folder name>)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    if args.env != "urban_driving" and (args.image_channels != 1 or args.blank_state):
+        parser.error("--image-channels and --blank-state are options of --env urban_driving")
     if args.env == "urban_driving":
         from ..experts.driving import DrivingExpert
 
         if args.expert not in (None, "rule"):
             parser.error("the driving env has one expert: --expert rule")
-        env_cfg = UrbanDrivingEnv(traffic=args.traffic, light_mode=args.light_mode)
+        env_cfg = UrbanDrivingEnv(
+            traffic=args.traffic,
+            light_mode=args.light_mode,
+            image_channels=args.image_channels,
+            blank_state=args.blank_state,
+        )
         actor, name, frames = expert_actor(DrivingExpert()), "expert:rule", args.frames or DRIVING_FRAMES
         std = DRIVING_DART_NOISE["std"] if args.dart_noise_std is None else args.dart_noise_std
         fraction = (
