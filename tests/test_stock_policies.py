@@ -7,10 +7,27 @@ from __future__ import annotations
 import json
 
 
+def run_tiny_sweep(tmp_path, benchmark: dict, methods: list[dict], steps: int, batch_size: int) -> dict:
+    """One seed, one evaluation episode: the sweep end to end at a smoke-test budget."""
+    from lerobot_primenet.bench.sweep import sweep
+
+    config = {
+        "out": str(tmp_path / "bench"),
+        "seeds": [0],
+        "steps": steps,
+        "batch_size": batch_size,
+        "eval_episodes": 1,
+        "eval_batch_size": 1,
+        "benchmarks": [benchmark],
+        "methods": methods,
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(config))
+    return sweep(path, jobs=2)
+
+
 def test_act_and_diffusion_run_through_the_sweep(tmp_path):
     from lerobot.datasets import LeRobotDataset
-
-    from lerobot_primenet.bench.sweep import sweep
 
     small = {
         "dim_model": 32,
@@ -19,53 +36,41 @@ def test_act_and_diffusion_run_through_the_sweep(tmp_path):
         "n_encoder_layers": 1,
         "n_decoder_layers": 1,
     }
-    config = {
-        "out": str(tmp_path / "bench"),
-        "seeds": [0],
-        "steps": 3,
-        "batch_size": 8,
-        "eval_episodes": 1,
-        "eval_batch_size": 1,
-        "benchmarks": [
-            {
-                "name": "hopper",
-                "task": "Hopper-v5",
-                "pomdp": "positions_only",
-                "frames": 100,
-                "episode_length": 10,
-                "demonstrator": "random",
-            }
-        ],
-        "methods": [
-            {
-                "name": "act",
-                "policy_type": "act",
-                "observation_keys": ["agent_pos", "environment_state"],
-                "overrides": {
-                    "chunk_size": 5,
-                    "n_action_steps": 1,
-                    "latent_dim": 8,
-                    "pretrained_backbone_weights": None,
-                    **small,
-                },
-            },
-            {
-                "name": "diffusion",
-                "policy_type": "diffusion",
-                "observation_keys": ["agent_pos", "environment_state"],
-                "overrides": {
-                    "horizon": 8,
-                    "n_action_steps": 4,
-                    "down_dims": [16, 32],
-                    "num_inference_steps": 3,
-                    "pretrained_backbone_weights": None,
-                },
-            },
-        ],
+    hopper = {
+        "name": "hopper",
+        "task": "Hopper-v5",
+        "pomdp": "positions_only",
+        "frames": 100,
+        "episode_length": 10,
+        "demonstrator": "random",
     }
-    path = tmp_path / "sweep.json"
-    path.write_text(json.dumps(config))
-    table = sweep(path, jobs=2)
+    methods = [
+        {
+            "name": "act",
+            "policy_type": "act",
+            "observation_keys": ["agent_pos", "environment_state"],
+            "overrides": {
+                "chunk_size": 5,
+                "n_action_steps": 1,
+                "latent_dim": 8,
+                "pretrained_backbone_weights": None,
+                **small,
+            },
+        },
+        {
+            "name": "diffusion",
+            "policy_type": "diffusion",
+            "observation_keys": ["agent_pos", "environment_state"],
+            "overrides": {
+                "horizon": 8,
+                "n_action_steps": 4,
+                "down_dims": [16, 32],
+                "num_inference_steps": 3,
+                "pretrained_backbone_weights": None,
+            },
+        },
+    ]
+    table = run_tiny_sweep(tmp_path, hopper, methods, steps=3, batch_size=8)
     assert set(table["hopper"]) == {"act", "diffusion"}
     root = tmp_path / "bench/datasets/hopper__agent_pos+environment_state"
     dataset = LeRobotDataset("local/hopper__agent_pos+environment_state", root=root)
@@ -82,80 +87,67 @@ def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
     from lerobot.datasets import LeRobotDataset
 
     from lerobot_primenet.bench.evaluate import driving_observation_layout
-    from lerobot_primenet.bench.sweep import sweep
     from lerobot_primenet.diagnostics import load_checkpoint
 
     stock = {"image_channels": 3, "blank_state": True}
-    config = {
-        "out": str(tmp_path / "bench"),
-        "seeds": [0],
-        "steps": 4,
-        "batch_size": 4,
-        "eval_episodes": 1,
-        "eval_batch_size": 1,
-        "benchmarks": [
-            {
-                "name": "driving",
-                "env": "urban_driving",
-                "frames": 60,
-                "episode_length": 20,
-                "demonstrator": "rule",
-                "policy_overrides": {"n_obs_steps": 7},
-                "traffic_levels": ["empty"],
-            }
-        ],
-        "methods": [
-            {
-                "name": "act",
-                "policy_type": "act",
-                "env_overrides": stock,
-                "overrides": {
-                    "n_obs_steps": 1,
-                    "chunk_size": 5,
-                    "n_action_steps": 1,
-                    "dim_model": 32,
-                    "n_heads": 2,
-                    "dim_feedforward": 64,
-                    "n_encoder_layers": 1,
-                    "n_decoder_layers": 1,
-                    "pretrained_backbone_weights": None,
-                },
-            },
-            {
-                "name": "diffusion",
-                "policy_type": "diffusion",
-                "env_overrides": stock,
-                "overrides": {
-                    "n_obs_steps": 2,
-                    "horizon": 8,
-                    "n_action_steps": 4,
-                    "down_dims": [16, 32],
-                    "num_inference_steps": 3,
-                    "crop_shape": [56, 112],
-                    "pretrained_backbone_weights": None,
-                },
-            },
-            {
-                "name": "vqbet",
-                "policy_type": "vqbet",
-                "env_overrides": stock,
-                "overrides": {
-                    "n_obs_steps": 2,
-                    "crop_shape": [56, 112],
-                    "n_vqvae_training_steps": 2,  # then 2 steps of its GPT: both phases run
-                    "gpt_n_layer": 1,
-                    "gpt_n_head": 2,
-                    "gpt_input_dim": 32,
-                    "gpt_output_dim": 32,
-                    "gpt_hidden_dim": 32,
-                    "pretrained_backbone_weights": None,
-                },
-            },
-        ],
+    driving = {
+        "name": "driving",
+        "env": "urban_driving",
+        "frames": 60,
+        "episode_length": 20,
+        "demonstrator": "rule",
+        "policy_overrides": {"n_obs_steps": 7},
+        "traffic_levels": ["empty"],
     }
-    path = tmp_path / "sweep.json"
-    path.write_text(json.dumps(config))
-    table = sweep(path, jobs=2)
+    methods = [
+        {
+            "name": "act",
+            "policy_type": "act",
+            "env_overrides": stock,
+            "overrides": {
+                "n_obs_steps": 1,
+                "chunk_size": 5,
+                "n_action_steps": 1,
+                "dim_model": 32,
+                "n_heads": 2,
+                "dim_feedforward": 64,
+                "n_encoder_layers": 1,
+                "n_decoder_layers": 1,
+                "pretrained_backbone_weights": None,
+            },
+        },
+        {
+            "name": "diffusion",
+            "policy_type": "diffusion",
+            "env_overrides": stock,
+            "overrides": {
+                "n_obs_steps": 2,
+                "horizon": 8,
+                "n_action_steps": 4,
+                "down_dims": [16, 32],
+                "num_inference_steps": 3,
+                "crop_shape": [56, 112],
+                "pretrained_backbone_weights": None,
+            },
+        },
+        {
+            "name": "vqbet",
+            "policy_type": "vqbet",
+            "env_overrides": stock,
+            "overrides": {
+                "n_obs_steps": 2,
+                "crop_shape": [56, 112],
+                "n_vqvae_training_steps": 2,  # then 2 steps of its GPT: both phases run
+                "gpt_n_layer": 1,
+                "gpt_n_head": 2,
+                "gpt_input_dim": 32,
+                "gpt_output_dim": 32,
+                "gpt_hidden_dim": 32,
+                "pretrained_backbone_weights": None,
+            },
+        },
+    ]
+    table = run_tiny_sweep(tmp_path, driving, methods, steps=4, batch_size=4)
     assert set(table["driving"]) == {"act", "diffusion", "vqbet"}
     name = "driving__blank_state=true__image_channels=3"
     item = LeRobotDataset(f"local/{name}", root=tmp_path / "bench/datasets" / name)[5]
