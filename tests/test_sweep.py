@@ -183,6 +183,7 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
 
     import lerobot_primenet  # noqa: F401  (registers the plugin's policy types)
     from lerobot_primenet.bench.sweep import SweepConfig
+    from lerobot_primenet.envs import MujocoPOMDPEnv, UrbanDrivingEnv
 
     configs = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.json"))
     assert configs
@@ -202,6 +203,9 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
                 unknown = set(overrides) - fields
                 assert not unknown, f"{path.name}: {method.name} sets unknown options {sorted(unknown)}"
                 config_class(**overrides)
+                env_class = UrbanDrivingEnv if bench.driving else MujocoPOMDPEnv
+                unknown = set(method.env_overrides) - {f.name for f in dataclasses.fields(env_class)}
+                assert not unknown, f"{path.name}: {method.name} sets unknown env options {sorted(unknown)}"
 
 
 def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
@@ -279,3 +283,18 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
     for thread in threads:
         thread.join()
     assert len(recordings) == 1 and roots == [recordings[0]] * 2 and recordings[0].is_dir()
+
+
+def test_each_observation_layout_gets_a_dataset_of_its_own():
+    import pytest
+
+    from lerobot_primenet.bench.sweep import Benchmark, Method, dataset_name
+
+    bench = Benchmark(name="driving", env="urban_driving")
+    assert dataset_name(bench, Method(name="bc", policy_type="bc")) == "driving"
+    stock = Method(name="act", policy_type="act", env_overrides={"image_channels": 3, "blank_state": True})
+    assert dataset_name(bench, stock) == "driving__blank_state=true__image_channels=3"
+    keys = Method(name="act", policy_type="act", observation_keys=["agent_pos", "environment_state"])
+    assert dataset_name(Benchmark(name="hopper"), keys) == "hopper__agent_pos+environment_state"
+    with pytest.raises(ValueError, match="env_overrides are not supported with the dagger trainer"):
+        Method(name="d", policy_type="bc", trainer="dagger", env_overrides={"image_channels": 3})

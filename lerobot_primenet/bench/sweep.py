@@ -83,6 +83,11 @@ class Method:
     trainer: str = "fast_train"
     dagger: dict = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if self.env_overrides and self.trainer == "dagger":
+            # DAgger's learner rolls out in an env built from its own flags, not from these overrides
+            raise ValueError(f"Method {self.name}: env_overrides are not supported with the dagger trainer.")
+
 
 @dataclass
 class Reference:
