@@ -276,8 +276,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             cfg.eval_batch_size,
             eval_seed,
             bench.traffic_levels,
-            **_episode_length(bench),
-            **method.env_overrides,
+            **_episode_length(bench),  # the observation layout is read from the checkpoint
         )
         metrics = {
             "benchmark": bench_name,
