@@ -10,48 +10,86 @@ its checkpoints load in ``lerobot-eval --policy.path`` (and resume in ``lerobot-
 loading differs: :class:`~lerobot_primenet.fast_data.InMemoryWindows` gathers a batch's windows in one
 indexing operation instead of building samples one by one. No evaluation during training; evaluate the
 checkpoint afterwards. Single process, no accelerate.
+
+A stopped run resumes like ``lerobot-train``'s, from its last checkpoint::
+
+    python -m lerobot_primenet.fast_train --resume=true \\
+        --config_path=outputs/fast/checkpoints/last/pretrained_model/train_config.json
+
+The checkpoint's ``training_state/`` holds, beside LeRobot's optimizer, scheduler, step and RNG states,
+the batch sampler's generator and the wall time spent so far (:data:`FAST_TRAIN_STATE`), so a resumed
+run draws the same batches and ends with the same weights as one that was never stopped.
 """
 
 # No `from __future__ import annotations`: LeRobot's parser.wrap reads the real annotation type.
 
 import csv
+import json
 import logging
 import time
 from pathlib import Path
 
 import torch
-from lerobot.common.train_utils import get_step_checkpoint_dir, save_checkpoint, update_last_checkpoint
+from lerobot.common.train_utils import (
+    get_step_checkpoint_dir,
+    load_training_state,
+    save_checkpoint,
+    update_last_checkpoint,
+)
 from lerobot.configs import parser
 from lerobot.configs.train import TrainPipelineConfig
 from lerobot.datasets.factory import make_dataset
 from lerobot.optim.factory import make_optimizer_and_scheduler
 from lerobot.policies import make_policy, make_pre_post_processors
+from lerobot.utils.constants import TRAINING_STATE_DIR
 from lerobot.utils.import_utils import register_third_party_plugins
 from lerobot.utils.random_utils import set_seed
+from safetensors.torch import load_file, save_file
 from tqdm import trange
 
 from .fast_data import InMemoryWindows
 
+# files fast_train adds to a checkpoint's training_state/: the sampler's generator, and the wall time so far
+FAST_TRAIN_STATE = "fast_train_state.json"
+SAMPLER_RNG_STATE = "fast_train_sampler_rng.safetensors"
+
 
 def train_fast(cfg: TrainPipelineConfig) -> dict:
-    """Train ``cfg.policy`` on ``cfg.dataset`` for ``cfg.steps`` steps; returns timing and final losses."""
+    """Train ``cfg.policy`` on ``cfg.dataset`` for ``cfg.steps`` steps (from the checkpoint's step when
+    ``cfg.resume``); returns timing and final losses. ``wall_s`` counts every segment of a resumed run."""
+    process_start = time.perf_counter()
     cfg.validate()
     if cfg.env is not None:
         logging.warning("fast_train does not evaluate during training; --env is ignored.")
     set_seed(cfg.seed)
     dataset = make_dataset(cfg)
     windows = InMemoryWindows(dataset, dataset.delta_timestamps)
-    policy = make_policy(cfg.policy, ds_meta=dataset.meta)
-    preprocessor, postprocessor = make_pre_post_processors(cfg.policy, dataset_stats=dataset.meta.stats)
+    policy = make_policy(cfg.policy, ds_meta=dataset.meta)  # a resumed run: the checkpoint's weights
+    if cfg.resume:  # the checkpoint's processors (their stats) are authoritative, as in lerobot-train
+        preprocessor, postprocessor = make_pre_post_processors(
+            cfg.policy,
+            pretrained_path=cfg.policy.pretrained_path,
+            preprocessor_overrides={"device_processor": {"device": cfg.policy.device}},
+        )
+    else:
+        preprocessor, postprocessor = make_pre_post_processors(cfg.policy, dataset_stats=dataset.meta.stats)
     optimizer, scheduler = make_optimizer_and_scheduler(cfg, policy)
     clip = cfg.optimizer.grad_clip_norm if cfg.optimizer is not None else None
     generator = torch.Generator().manual_seed(cfg.seed)
     cfg.output_dir.mkdir(parents=True, exist_ok=True)
     log_path = cfg.output_dir / "train_log.csv"
+    done, rows, earlier_s = 0, [], 0.0
+    if cfg.resume:
+        done, optimizer, scheduler = load_training_state(cfg.checkpoint_path, optimizer, scheduler)
+        generator, earlier_s = load_fast_train_state(cfg.checkpoint_path / TRAINING_STATE_DIR, generator)
+        rows = [row for row in read_log(log_path) if row["step"] <= done]  # drop steps done after it
+        if done >= cfg.steps:
+            raise ValueError(f"Nothing to resume: the checkpoint is at step {done} of --steps={cfg.steps}.")
     policy.train()
     start, info = time.perf_counter(), {}
-    rows: list[dict] = []
-    progress = trange(1, cfg.steps + 1, desc="fast_train", mininterval=5)
+    progress = trange(
+        done + 1, cfg.steps + 1, desc="fast_train", mininterval=5, initial=done, total=cfg.steps
+    )
     for step in progress:
         batch = preprocessor(windows.sample(cfg.batch_size, generator))
         loss, info = policy.forward(batch)
@@ -64,7 +102,12 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
             scheduler.step()
         if step % cfg.log_freq == 0 or step == cfg.steps:
             rows.append(
-                {"step": step, "loss": loss.item(), **(info or {}), "time_s": time.perf_counter() - start}
+                {
+                    "step": step,
+                    "loss": loss.item(),
+                    **(info or {}),
+                    "time_s": earlier_s + time.perf_counter() - start,
+                }
             )
             write_log(log_path, rows)
             progress.set_postfix(loss=f"{loss.item():.4f}")
@@ -73,15 +116,56 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
             save_checkpoint(
                 checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor
             )
+            wall_s = earlier_s + time.perf_counter() - process_start
+            save_fast_train_state(checkpoint_dir / TRAINING_STATE_DIR, generator, wall_s)
             update_last_checkpoint(checkpoint_dir)
     seconds = time.perf_counter() - start
     return {
         "steps": cfg.steps,
+        "resumed_from_step": done,
         "seconds": seconds,
-        "samples_per_s": cfg.steps * cfg.batch_size / seconds,
+        "wall_s": earlier_s + time.perf_counter() - process_start,
+        "samples_per_s": (cfg.steps - done) * cfg.batch_size / seconds,
         "final_loss": loss.item(),
         **(info or {}),
     }
+
+
+def save_fast_train_state(training_state_dir: Path, generator: torch.Generator, wall_s: float) -> None:
+    """What a checkpoint needs beyond LeRobot's training state to resume exactly: the sampler's
+    generator (LeRobot saves only the global RNGs) and the wall time spent so far."""
+    save_file({"state": generator.get_state()}, training_state_dir / SAMPLER_RNG_STATE)
+    (training_state_dir / FAST_TRAIN_STATE).write_text(json.dumps({"wall_s": wall_s}, indent=2))
+
+
+def load_fast_train_state(
+    training_state_dir: Path, generator: torch.Generator
+) -> tuple[torch.Generator, float]:
+    """The generator restored to the checkpoint's state and the wall time spent before it. A checkpoint
+    written by ``lerobot-train`` lacks these files: resuming it here is refused rather than guessed."""
+    rng_path = training_state_dir / SAMPLER_RNG_STATE
+    if not rng_path.exists():
+        raise FileNotFoundError(
+            f"{rng_path} is missing: only checkpoints written by lerobot_primenet.fast_train resume here "
+            "(resume a lerobot-train checkpoint with lerobot-train --resume=true)."
+        )
+    generator.set_state(load_file(rng_path)["state"])
+    return generator, json.loads((training_state_dir / FAST_TRAIN_STATE).read_text())["wall_s"]
+
+
+def resumable_wall_s(checkpoint_dir: Path) -> float | None:
+    """The wall time spent up to ``checkpoint_dir`` (a step folder) if this module can resume from it."""
+    state = checkpoint_dir / TRAINING_STATE_DIR / FAST_TRAIN_STATE
+    return json.loads(state.read_text())["wall_s"] if state.exists() else None
+
+
+def read_log(path: Path) -> list[dict]:
+    """The rows :func:`write_log` wrote (numbers back as floats, ``step`` as int; empty cells dropped)."""
+    if not path.exists():
+        return []
+    with open(path, newline="") as log_file:
+        rows = [{k: float(v) for k, v in row.items() if v != ""} for row in csv.DictReader(log_file)]
+    return [{**row, "step": int(row["step"])} for row in rows]
 
 
 def write_log(path: Path, rows: list[dict]) -> None:

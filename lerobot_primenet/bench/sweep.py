@@ -9,13 +9,15 @@
 Every run is one independent command (``--run``), so a cluster scheduler (a SLURM array, Ray) can spread
 a sweep over machines; locally ``--jobs`` runs at most that many at once (default: the core count). A
 run writes ``config.json``, ``run.log``, its checkpoint and ``metrics.json`` under
-``<out>/runs/<benchmark>/<method>/seed<k>/``; a run whose ``metrics.json`` exists is never redone.
+``<out>/runs/<benchmark>/<method>/seed<k>/``; a run whose ``metrics.json`` exists is never redone, and
+with ``checkpoint_every`` one stopped in the middle of training resumes from its last checkpoint.
 Demonstration datasets are recorded once per benchmark under ``<out>/datasets/``. The table
 (``table.md`` / ``results.json``, mean ± std over seeds) and ``returns.png`` are written to ``<out>``.
 
 Config file (JSON): ``{"out": ..., "seeds": [...], "steps": ..., "batch_size": ..., "eval_episodes": ...,
-"benchmarks": [{"name", "task", "pomdp", "frames", "episode_length"?}], "methods": [{"name", "policy_type",
-"overrides"?}]}``. The same data, steps, batch size, seeds and evaluation episodes for every method.
+"checkpoint_every"?, "benchmarks": [{"name", "task", "pomdp", "frames", "episode_length"?}],
+"methods": [{"name", "policy_type", "overrides"?}]}``. The same data, steps, batch size, seeds and
+evaluation episodes for every method.
 ``"compare_with": {"results": "eval/results/bench_mujoco", "methods": ["vanilla_bc", "primenet"]}`` adds
 those methods' rows from another sweep's ``results.json`` to the table (checked to share the benchmarks,
 seeds, steps, batch size and episodes), so a sweep of stock policies is read beside the plugin's methods.
@@ -108,6 +110,11 @@ class SweepConfig:
     eval_episodes: int = 50
     eval_batch_size: int = 10
     jobs: int = 0  # parallel runs; 0 = the number of cores
+    # fast-path steps between resumable checkpoints (0: one at the end). A run stopped in the middle of
+    # training (a session ending, a preempted cluster job) then resumes from its last checkpoint instead
+    # of starting over, with the same result (the sampler's and LeRobot's RNG states are restored).
+    # DAgger runs always start over.
+    checkpoint_every: int = 0
     compare_with: Reference | None = None  # rows from another sweep with the same settings
 
     @classmethod
@@ -212,24 +219,26 @@ def run_command(
 
 
 def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out: Path) -> tuple[Path, float]:
-    """Start the run folder afresh, write its config and train; returns the checkpoint and the wall time."""
+    """Train the run; returns the checkpoint and the wall time. A run folder whose training stopped after
+    a resumable checkpoint (same run config) resumes from it; any other unfinished folder starts afresh.
+    The wall time of a resumed run adds the time spent up to that checkpoint (work done after it and
+    lost is not counted: it is redone)."""
     root = prepare_dataset(cfg, bench, method)
-    shutil.rmtree(out, ignore_errors=True)  # a run that did not finish training: start it over
-    out.mkdir(parents=True)
-    (out / "config.json").write_text(
-        json.dumps(
-            {
-                "benchmark": asdict(bench),
-                "method": asdict(method),
-                "seed": seed,
-                "steps": cfg.steps,
-                "batch_size": cfg.batch_size,
-                "eval_episodes": cfg.eval_episodes,
-            },
-            indent=2,
-        )
-    )
     overrides = {**bench.policy_overrides, **method.overrides}
+    run_config = json.dumps(
+        {
+            "benchmark": asdict(bench),
+            "method": asdict(method),
+            "seed": seed,
+            "steps": cfg.steps,
+            "batch_size": cfg.batch_size,
+            "eval_episodes": cfg.eval_episodes,
+        },
+        indent=2,
+    )
+    resume_from, earlier_s = None, 0.0
+    if method.trainer == "fast_train":
+        resume_from, earlier_s = resumable_checkpoint(out, run_config)
     if method.trainer == "dagger":
         train, checkpoint = dagger_command(cfg, bench, method, seed, root, overrides, out)
     elif method.trainer == "fast_train":
@@ -238,8 +247,17 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
         raise ValueError(
             f"Unknown trainer {method.trainer!r} for method {method.name}: fast_train or dagger."
         )
+    if resume_from is None:
+        shutil.rmtree(out, ignore_errors=True)  # a run that did not finish training: start it over
+        out.mkdir(parents=True)
+        (out / "config.json").write_text(run_config)
+    else:
+        train = resume_command(resume_from, out)
     start = time.perf_counter()
-    with open(out / "run.log", "w") as log:
+    with open(out / "run.log", "a" if resume_from else "w") as log:
+        if resume_from is not None:
+            log.write(f"\n--- resumed from {resume_from.name} (after {earlier_s:.0f} s) ---\n")
+            log.flush()
         subprocess.run(
             train,
             check=True,
@@ -247,7 +265,46 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
             stderr=subprocess.STDOUT,
             env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
         )
-    return checkpoint, time.perf_counter() - start
+    prune_checkpoints(out / "train/checkpoints")
+    return checkpoint, earlier_s + time.perf_counter() - start
+
+
+def resumable_checkpoint(out: Path, run_config: str) -> tuple[Path | None, float]:
+    """The last checkpoint of an interrupted fast_train run in ``out`` (its step folder) and the wall time
+    spent up to it, or (None, 0) when there is none or the folder was made for another run config (then
+    it is started over)."""
+    from ..fast_train import resumable_wall_s
+
+    last = out / "train/checkpoints/last"
+    config = out / "config.json"
+    if not last.exists() or not config.exists() or config.read_text() != run_config:
+        return None, 0.0
+    wall_s = resumable_wall_s(last)
+    return (None, 0.0) if wall_s is None else (last.resolve(), wall_s)
+
+
+def resume_command(checkpoint: Path, out: Path) -> list[str]:
+    """``fast_train --resume=true`` from ``checkpoint``, into the run's own train folder (where the run
+    folder may have moved since: ``--output_dir`` overrides the path saved in the checkpoint)."""
+    return [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.fast_train",
+        f"--config_path={checkpoint / 'pretrained_model/train_config.json'}",
+        "--resume=true",
+        f"--output_dir={out / 'train'}",
+    ]
+
+
+def prune_checkpoints(checkpoints: Path) -> None:
+    """Keep only the checkpoint ``last`` points to: the others only served to resume (each of a stock
+    policy's is ~140 MB with its optimizer state)."""
+    if not (checkpoints / "last").exists():
+        return
+    keep = (checkpoints / "last").resolve()
+    for step_dir in checkpoints.iterdir():
+        if step_dir.is_dir() and not step_dir.is_symlink() and step_dir.resolve() != keep:
+            shutil.rmtree(step_dir)
 
 
 def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
@@ -323,7 +380,7 @@ def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[
         "--dataset.use_imagenet_stats=false",
         f"--steps={cfg.steps}",
         f"--batch_size={cfg.batch_size}",
-        f"--save_freq={cfg.steps}",
+        f"--save_freq={cfg.checkpoint_every or cfg.steps}",
         f"--log_freq={max(1, cfg.steps // 20)}",
         f"--seed={seed}",
         "--wandb.enable=false",
