@@ -150,7 +150,7 @@ def load_fast_train_state(
             "(resume a lerobot-train checkpoint with lerobot-train --resume=true)."
         )
     generator.set_state(load_file(rng_path)["state"])
-    return generator, json.loads((training_state_dir / FAST_TRAIN_STATE).read_text())["wall_s"]
+    return generator, resumable_wall_s(training_state_dir.parent)
 
 
 def resumable_wall_s(checkpoint_dir: Path) -> float | None:

@@ -237,12 +237,11 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
         indent=2,
     )
     resume_from, earlier_s = None, 0.0
-    if method.trainer == "fast_train":
-        resume_from, earlier_s = resumable_checkpoint(out, run_config)
     if method.trainer == "dagger":
         train, checkpoint = dagger_command(cfg, bench, method, seed, root, overrides, out)
     elif method.trainer == "fast_train":
         train, checkpoint = fast_train_command(cfg, bench, method, seed, root, overrides, out)
+        resume_from, earlier_s = resumable_checkpoint(out, run_config)
     else:
         raise ValueError(
             f"Unknown trainer {method.trainer!r} for method {method.name}: fast_train or dagger."
