@@ -94,6 +94,13 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
+    # the collapse check reads the same checkpoints: a trained policy's actions vary with its input
+    import action_spread
+
+    text = action_spread.main([str(path), "--samples", "16", "--results", str(tmp_path / "spread")])
+    spread = json.loads((tmp_path / "spread/results.json").read_text())["results"]["hopper_po"]
+    assert set(spread) == {"bc", "primenet_middle", "dagger"} and "| hopper_po | bc | 0 |" in text
+    assert all(0 < v < 10 for runs in spread.values() for r in runs.values() for v in r["spread_per_dim"])
     # without the checkpoint (they are not committed) it refuses, rather than drop the row from the table
     shutil.rmtree(out / "runs/hopper_po/bc/seed0/train")
     table_before = (tmp_path / "diag/table.md").read_text()
@@ -145,9 +152,43 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
     assert metrics["levels"]["dense"]["n_episodes"] == 2
     text = (tmp_path / "bench/table.md").read_text()
     assert (
-        "empty success % | timeout % | collision % | off-road % | progress %" in text
+        "empty success % | timeout % | collision % | off-road % | progress % | red lights / route" in text
         and "| primenet |" in text
     )
+
+
+def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
+    """Success does not count red lights (NoCrash's rule), so the table gives them their own column,
+    derived from each level's total; an entry tabulated before that column shows a dash, not an error."""
+    from lerobot_primenet.bench.sweep import (
+        Benchmark,
+        Method,
+        SweepConfig,
+        driving_entry,
+        render_driving_table,
+    )
+
+    bench = Benchmark(name="driving", env="urban_driving", traffic_levels=["empty"])
+    cfg = SweepConfig(benchmarks=[bench], methods=[Method("bc", "bc"), Method("old", "bc")], seeds=[0, 1])
+
+    def run(violations: int) -> dict:
+        level = {
+            "pc_success": 50.0,
+            "pc_timeout": 0.0,
+            "pc_collision": 0.0,
+            "pc_off_road": 50.0,
+            "progress": 75.0,
+            "red_light_violations": violations,
+            "n_episodes": 4,
+        }
+        return {"train_s": 1.0, "levels": {"empty": level}}
+
+    entry = driving_entry(bench, [run(2), run(6)])
+    assert entry["empty/red_lights_per_route"] == {"mean": 1.0, "std": 0.5}
+    old = {k: v for k, v in entry.items() if k != "empty/red_lights_per_route"}
+    text = render_driving_table(cfg, bench, {"bc": entry, "old": old})
+    assert "| bc | 50 ± 0 | 0 | 0 | 50 | 75 | 1.00 | 1 |" in text
+    assert "| old | 50 ± 0 | 0 | 0 | 50 | 75 | – | 1 |" in text
 
 
 def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
@@ -298,3 +339,14 @@ def test_each_observation_layout_gets_a_dataset_of_its_own():
     assert dataset_name(Benchmark(name="hopper"), keys) == "hopper__agent_pos+environment_state"
     with pytest.raises(ValueError, match="env_overrides are not supported with the dagger trainer"):
         Method(name="d", policy_type="bc", trainer="dagger", env_overrides={"image_channels": 3})
+
+
+def test_action_spread_is_zero_for_a_constant_policy_and_one_for_the_demonstrator():
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "eval"))
+    import torch
+    from action_spread import action_spread
+
+    demonstrated = torch.randn(64, 2, generator=torch.Generator().manual_seed(0))
+    assert action_spread(torch.tensor([[0.0, 0.063]]).repeat(64, 1), demonstrated) == [0.0, 0.0]
+    assert action_spread(demonstrated, demonstrated) == pytest.approx([1.0, 1.0])
+    assert action_spread(demonstrated * torch.tensor([0.5, 2.0]), demonstrated) == pytest.approx([0.5, 2.0])

@@ -519,7 +519,24 @@ def _row_names(cfg: SweepConfig, entries: list[dict]) -> list[str]:
     return own + list(dict.fromkeys(n for e in entries for n in e if n not in own))
 
 
-DRIVING_METRICS = ("pc_success", "pc_timeout", "pc_collision", "pc_off_road", "progress")
+DRIVING_METRICS = (
+    "pc_success",
+    "pc_timeout",
+    "pc_collision",
+    "pc_off_road",
+    "progress",
+    "red_lights_per_route",
+)
+DRIVING_HEADERS = ("success %", "timeout %", "collision %", "off-road %", "progress %", "red lights / route")
+
+
+def level_metric(level: dict, key: str) -> float:
+    """One NoCrash metric of one traffic level's evaluation. Red lights run per route is derived from the
+    level's total, so results written before that column existed tabulate the same way: success alone does
+    not count them (as in NoCrash), and on this corridor a car that ignores every light can still finish."""
+    if key == "red_lights_per_route":
+        return level["red_light_violations"] / level["n_episodes"]
+    return level[key]
 
 
 def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
@@ -527,7 +544,7 @@ def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
     entry = {"seeds": len(metrics), "train_s_mean": float(np.mean([m["train_s"] for m in metrics]))}
     for level in bench.traffic_levels:
         for key in DRIVING_METRICS:
-            values = np.array([m["levels"][level][key] for m in metrics])
+            values = np.array([level_metric(m["levels"][level], key) for m in metrics])
             entry[f"{level}/{key}"] = {"mean": float(values.mean()), "std": float(values.std())}
     # the plot's single number: success averaged over levels
     entry["return_mean"] = float(np.mean([entry[f"{lv}/pc_success"]["mean"] for lv in bench.traffic_levels]))
@@ -535,12 +552,17 @@ def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
     return entry
 
 
+def _driving_cell(stat: dict | None, key: str) -> str:
+    if stat is None:
+        return "–"
+    return f"{stat['mean']:.2f}" if key == "red_lights_per_route" else f"{stat['mean']:.0f}"
+
+
 def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
-    """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road) and % route progress per
-    traffic level."""
-    head = " | ".join(
-        f"{lv} success % | timeout % | collision % | off-road % | progress %" for lv in bench.traffic_levels
-    )
+    """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road), % route progress and red
+    lights run per route, per traffic level. An entry from an older results.json without a metric shows
+    "–" there."""
+    head = " | ".join(f"{lv} " + " | ".join(DRIVING_HEADERS) for lv in bench.traffic_levels)
     lines = [
         f"{bench.name}: mean ± std over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
         f"({cfg.steps} steps, batch {cfg.batch_size})",
@@ -557,7 +579,7 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
             success = e[f"{lv}/pc_success"]
             cells.append(
                 f"{success['mean']:.0f} ± {success['std']:.0f} | "
-                + " | ".join(f"{e[f'{lv}/{k}']['mean']:.0f}" for k in DRIVING_METRICS[1:])
+                + " | ".join(_driving_cell(e.get(f"{lv}/{k}"), k) for k in DRIVING_METRICS[1:])
             )
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
     return "\n".join(lines) + "\n"
