@@ -79,9 +79,8 @@ def main(argv: list[str] | None = None) -> str:
         "|---|---|---|---|---|",
     ]
     for bench, method, seed in tqdm(runs, desc="action spread", unit="run"):
-        run = run_dir(cfg, bench.name, method.name, seed)
-        checkpoint = checkpoint_of(run)
-        if checkpoint is None or not (run / "metrics.json").exists():  # finished (evaluated) runs only
+        checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
+        if checkpoint is None:
             continue
         dataset = _dataset(f"local/{dataset_name(bench, method)}", str(dataset_root(cfg, bench, method)))
         report = spread_of_run(checkpoint, dataset, args.samples, seed)

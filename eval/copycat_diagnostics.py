@@ -37,7 +37,11 @@ PERCENT = {"dox_flip_to_brake_fraction"}
 
 
 def checkpoint_of(run: Path) -> Path | None:
-    """The run's final checkpoint: fast_train's ``checkpoints/last``, or DAgger's ``pretrained_model``."""
+    """The final checkpoint of a finished (evaluated) run: fast_train's ``checkpoints/last``, or DAgger's
+    ``pretrained_model``. None while the run is still training: its ``last`` is an intermediate one, and a
+    report made on it would be kept as the finished run's."""
+    if not (run / "metrics.json").exists():
+        return None
     for candidate in (run / "train/checkpoints/last/pretrained_model", run / "train/pretrained_model"):
         if (candidate / "config.json").exists():
             return candidate
@@ -55,12 +59,15 @@ def _dataset(repo_id: str, root: str):
 def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: Path) -> dict | None:
     from lerobot_primenet.diagnostics import load_checkpoint, run_diagnostics
 
+    run = run_dir(cfg, bench.name, method.name, seed)
+    if not (run / "metrics.json").exists():  # not run, or still training
+        return None
     report_path = out / bench.name / method.name / f"seed{seed}.json"
     cached = json.loads(report_path.read_text()) if report_path.exists() else None
     # A report made on another number of windows is redone, so that the table's header is true.
     if cached is not None and cached.get("samples") == samples:
         return cached
-    checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
+    checkpoint = checkpoint_of(run)
     if checkpoint is None:
         if cached is not None:  # checkpoints are not committed: dropping the row would lose a result
             raise SystemExit(

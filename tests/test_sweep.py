@@ -94,6 +94,12 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
+    # a run still training (no metrics.json yet) is left out: its last checkpoint is not its final one
+    dagger_metrics = out / "runs/hopper_po/dagger/seed0/metrics.json"
+    dagger_metrics.rename(tmp_path / "dagger_metrics.json")
+    text = copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
+    assert "| bc | 1 |" in text and "| dagger |" not in text
+    (tmp_path / "dagger_metrics.json").rename(dagger_metrics)
     # the collapse check reads the same checkpoints: a trained policy's actions vary with its input
     import action_spread
 
