@@ -23,7 +23,7 @@ from copycat_diagnostics import _dataset, checkpoint_of
 from tqdm import tqdm
 
 from lerobot_primenet.bench.sweep import SweepConfig, dataset_name, dataset_root, run_dir
-from lerobot_primenet.common.provenance import provenance, write_result
+from lerobot_primenet.common.provenance import write_stamped_result
 
 
 def action_spread(actions: torch.Tensor, demonstrated: torch.Tensor) -> list[float]:
@@ -88,11 +88,8 @@ def main(argv: list[str] | None = None) -> str:
         spread = ", ".join(f"{v:.3f}" for v in report["spread_per_dim"])
         mean = ", ".join(f"{v:.3f}" for v in report["mean_action"])
         lines.append(f"| {bench.name} | {method.name} | {seed} | {spread} | {mean} |")
-    meta = provenance("python eval/action_spread.py", argv)
-    lines += ["", f"`{meta['command']}` at commit {meta['commit']}, {meta['date']}"]
     results_dir = args.results or Path("eval/results") / f"action_spread_{Path(args.config).stem}"
-    write_result(results_dir, {**meta, "results": results}, lines)
-    return "\n".join(lines)
+    return write_stamped_result(results_dir, "python eval/action_spread.py", argv, results, lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from lerobot_primenet.bench.sweep import SweepConfig, dataset_name, dataset_root, run_dir
-from lerobot_primenet.common.provenance import provenance, write_result
+from lerobot_primenet.common.provenance import write_stamped_result
 
 # report key -> column title; a column is shown when any run has the key
 COLUMNS = {
@@ -133,11 +133,8 @@ def main(argv: list[str] | None = None) -> str:
         for method_name, reports in per_method.items():
             cells = [cell([r[k] for r in reports], k) if all(k in r for r in reports) else "–" for k in keys]
             lines.append(f"| {method_name} | {len(reports)} | " + " | ".join(cells) + " |")
-    meta = provenance("python eval/copycat_diagnostics.py", argv)
-    lines += ["", f"`{meta['command']}` at commit {meta['commit']}, {meta['date']}"]
     results_dir = args.results or Path("eval/results") / f"diagnostics_{Path(args.config).stem}"
-    write_result(results_dir, {**meta, "results": results}, lines)
-    return "\n".join(lines)
+    return write_stamped_result(results_dir, "python eval/copycat_diagnostics.py", argv, results, lines)
 
 
 if __name__ == "__main__":

@@ -25,3 +25,14 @@ def write_result(out: Path, result: dict, table_lines: list[str]) -> None:
     (out / "results.json").write_text(json.dumps(result, indent=2))
     (out / "table.md").write_text("\n".join(table_lines) + "\n")
     print("\n".join(table_lines))
+
+
+def write_stamped_result(
+    out: Path, command: str, argv: list[str] | None, results: dict, lines: list[str]
+) -> str:
+    """Close the table with where it came from (command, commit, date), write it and ``results`` (with
+    the same stamp) into ``out`` as by :func:`write_result`, and return the table's text."""
+    meta = provenance(command, argv)
+    lines = [*lines, "", f"`{meta['command']}` at commit {meta['commit']}, {meta['date']}"]
+    write_result(out, {**meta, "results": results}, lines)
+    return "\n".join(lines)
