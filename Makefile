@@ -26,7 +26,7 @@ install: venv
 	$(BIN)/pip install -q --no-deps --force-reinstall .
 
 test: install
-	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q tests
+	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto tests
 
 # The small benchmark (Hopper positions-only, 3 methods x 2 seeds) into a folder of its own, so that it
 # really trains on a fresh clone (the committed results under eval/results/ would be skipped as done);
