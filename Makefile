@@ -25,8 +25,10 @@ venv: $(DEPS_STAMP)
 install: venv
 	$(BIN)/pip install -q --no-deps --force-reinstall .
 
+# One worker per core, at most 4: every worker starts lerobot-train / lerobot-eval subprocesses that load
+# torch, so one per core on a many-core machine would multiply the memory the suite needs.
 test: install
-	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto tests
+	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto --maxprocesses=4 tests
 
 # The small benchmark (Hopper positions-only, 3 methods x 2 seeds) into a folder of its own, so that it
 # really trains on a fresh clone (the committed results under eval/results/ would be skipped as done);
