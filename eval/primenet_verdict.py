@@ -103,7 +103,7 @@ def render(folder_name: str, sweep: dict) -> str | None:
     lines = [
         f"PrimeNet against every other row of `{folder_name}` (gap = PrimeNet's mean minus the row's; "
         "**ahead** / **below** when the gap exceeds the sum of the two seed stds, else inside; "
-        "a row's seeds in brackets where it has fewer than PrimeNet)",
+        "in parentheses a row's seed count where it has fewer seeds than PrimeNet)",
         "",
         "| method | " + " | ".join(titles) + " | ahead / inside / below |",
         "|---|" + "---|" * (len(titles) + 1),
