@@ -23,6 +23,7 @@ import torch
 from torch.utils.data import default_collate
 
 from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.policies import METHODS
 
 
 def build(policy_type: str, dataset, overrides: dict):
@@ -42,8 +43,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument(
         "--methods",
         nargs="+",
-        default=["bc", "primenet", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"],
-        help="policy types; the first is the reference",
+        default=None,
+        help="policy types; the first is the reference (default: bc, then every other registered method)",
     )
     parser.add_argument("--steps", type=int, default=300, help="timed steps per method")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
@@ -77,7 +78,8 @@ def main(argv: list[str] | None = None) -> dict:
             overrides["n_obs_steps"] = args.n_obs_steps
     recorded = record_dataset(env_cfg, actor, "local/speed", root, frames, seed=0)
     runs = {}
-    for method in args.methods:
+    methods = args.methods or ["bc", *(name for name in METHODS if name != "bc")]
+    for method in methods:
         policy, preprocessor, optimizer = build(method, recorded, overrides)
         deltas = {
             k: [i / recorded.fps for i in policy.config.observation_delta_indices]
@@ -116,7 +118,7 @@ def main(argv: list[str] | None = None) -> dict:
                 step(run, i)
             run["seconds"] += time.perf_counter() - start
     total_steps = per_round * args.rounds
-    base = args.methods[0]
+    base = methods[0]
     results = {
         m: {
             "steps_per_s": total_steps / r["seconds"],

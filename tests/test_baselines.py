@@ -121,7 +121,7 @@ def test_keyframe_weights_the_samples_above_the_dataset_threshold(make):
 
 
 def test_keyframe_phase_and_reservoir_survive_checkpoints_and_old_checkpoints_load(make, tmp_path):
-    from lerobot_primenet.modeling_baselines import KeyFramePolicy
+    from lerobot_primenet.policies.keyframe.modeling_keyframe import KeyFramePolicy
 
     torch.manual_seed(0)
     policy, batch = make("keyframe", apm_pretrain_steps=2)
@@ -153,7 +153,7 @@ def _adversary_loss(policy, batch):
 
 
 def test_fca_defaults_and_param_groups_carry_the_adversary_optimiser(make):
-    from lerobot_primenet.configuration_baselines import FCAConfig
+    from lerobot_primenet.policies.fca import FCAConfig
 
     defaults = FCAConfig()
     assert defaults.adversary_weight == 1.0 and defaults.adversary_lr == 2e-4

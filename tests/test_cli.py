@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 from conftest import make_dataset
 
+from lerobot_primenet.policies import METHODS
+
 pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
 
 BIN = Path(sys.executable).parent
@@ -115,7 +117,7 @@ def test_plugin_is_imported_from_where_it_was_installed(tmp_path):
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
 
 
-POLICY_TYPES = ["primenet", "bc", "average_ensemble", "history_dropout", "keyframe", "fca", "rap", "palr"]
+POLICY_TYPES = list(METHODS)
 
 
 @pytest.fixture(scope="module")

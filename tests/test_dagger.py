@@ -45,7 +45,7 @@ def test_dagger_aggregates_one_frame_per_expert_query(tmp_path):
     from lerobot_primenet.dagger import rollout_seed, run_dagger
     from lerobot_primenet.datasets import record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
-    from lerobot_primenet.modeling_baselines import BCPolicy
+    from lerobot_primenet.policies.bc.modeling_bc import BCPolicy
 
     env_cfg = MujocoPOMDPEnv(task="Hopper-v5", pomdp="positions_only", episode_length=20)
     initial = record_dataset(env_cfg, None, "local/demos", tmp_path / "demos", 60, seed=0)

@@ -7,7 +7,7 @@ import torch
 from primenet_test_utils import build_policy
 
 from lerobot_primenet.diagnostics import do_x, run_diagnostics, sample_windows
-from lerobot_primenet.modeling_baselines import BCPolicy
+from lerobot_primenet.policies.bc.modeling_bc import BCPolicy
 
 
 class FrameDifferencePolicy(BCPolicy):

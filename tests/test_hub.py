@@ -130,7 +130,7 @@ def test_push_without_repo_id_fails_before_training(tmp_path):
 def test_card_generation_needs_no_network(state_dataset):
     from primenet_test_utils import build_policy
 
-    from lerobot_primenet.hub.card import build_model_card
+    from lerobot_primenet.common.model_card import build_model_card
 
     policy, _, _ = build_policy(state_dataset, "keyframe")
     card = build_model_card(policy, "test/tiny", dataset_meta=state_dataset.meta)

@@ -8,20 +8,13 @@ import pytest
 import torch
 from primenet_test_utils import build_policy, history_dataset, train_steps, training_batch
 
-METHODS = [
-    ("primenet", {}),
-    ("bc", {}),
-    ("bc", {"observation_input": "key"}),
-    ("average_ensemble", {}),
-    ("history_dropout", {}),
-    ("keyframe", {}),
-    ("fca", {}),
-    ("rap", {}),
-    ("palr", {}),
-]
+from lerobot_primenet.common.method_registry import method_variants
+from lerobot_primenet.policies import METHODS
+
+VARIANTS = method_variants()
 
 
-@pytest.mark.parametrize("policy_type,options", METHODS, ids=[f"{t}{o or ''}" for t, o in METHODS])
+@pytest.mark.parametrize("policy_type,options", VARIANTS, ids=[f"{t}{o or ''}" for t, o in VARIANTS])
 def test_method_trains_saves_reloads_and_acts(state_dataset, tmp_path, policy_type, options):
     from lerobot.policies import get_policy_class
 
@@ -54,7 +47,7 @@ def test_method_trains_saves_reloads_and_acts(state_dataset, tmp_path, policy_ty
     assert postprocessor(a_policy).shape == (1, 3)
 
 
-@pytest.mark.parametrize("policy_type", sorted({t for t, _ in METHODS}))
+@pytest.mark.parametrize("policy_type", sorted(METHODS))
 def test_policy_constructor_is_annotated_with_its_config_class(policy_type):
     """LeRobot tooling introspects ``__init__``'s ``config`` annotation; it must be the class, as for
     stock policies, not a string."""
@@ -62,8 +55,6 @@ def test_policy_constructor_is_annotated_with_its_config_class(policy_type):
 
     from lerobot.configs.policies import PreTrainedConfig
     from lerobot.policies import get_policy_class
-
-    import lerobot_primenet  # noqa: F401  (registers the plugin's types in this process)
 
     cls = get_policy_class(policy_type)
     annotation = inspect.signature(cls.__init__).parameters["config"].annotation

@@ -115,7 +115,7 @@ def test_two_stage_training_switches_after_priming_steps(state_dataset):
 def test_save_load_round_trip_gives_identical_actions(state_dataset, tmp_path):
     from lerobot.configs import PreTrainedConfig
 
-    from lerobot_primenet.modeling_primenet import PrimeNetPolicy
+    from lerobot_primenet.policies.primenet.modeling_primenet import PrimeNetPolicy
 
     policy, preprocessor, _ = build_policy(
         state_dataset, fusion="middle", key_input="last_k_frames", key_frames=2, n_obs_steps=3

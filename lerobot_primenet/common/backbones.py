@@ -236,3 +236,14 @@ def make_mlp(in_dim: int, hidden_dims: tuple[int, ...], out_dim: int) -> nn.Sequ
         layers += [nn.Linear(in_dim, size), nn.ReLU()]
         in_dim = size
     return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))
+
+
+def leaky_mlp(in_dim: int, hidden_dims: tuple[int, ...], out_dim: int, slope: float = 0.2) -> nn.Sequential:
+    """LeakyReLU MLP for FCA's adversary and KeyFrame's APM, the activation of both authors' modules.
+    Same layer indices as :func:`make_mlp`, which these heads used
+    before, so their parameter names in checkpoints are unchanged."""
+    layers: list[nn.Module] = []
+    for size in hidden_dims:
+        layers += [nn.Linear(in_dim, size), nn.LeakyReLU(slope)]
+        in_dim = size
+    return nn.Sequential(*layers, nn.Linear(in_dim, out_dim))

@@ -28,6 +28,26 @@ def check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
         raise ValueError(f"Unknown value {value!r} for `{name}`; choose one of {list(choices)}.")
 
 
+def check_positive_int(name: str, value: int) -> None:
+    """Raise a ValueError naming the option unless ``value`` >= 1."""
+    if value < 1:
+        raise ValueError(f"`{name}` must be >= 1, got {value}.")
+
+
+def check_hidden_dims(name: str, dims: tuple[int, ...]) -> None:
+    """Raise a ValueError naming the option unless ``dims`` is a non-empty list of positive sizes."""
+    if not dims or any(d <= 0 for d in dims):
+        raise ValueError(f"`{name}` must be a non-empty list of positive sizes, got {dims}.")
+
+
+def check_adam(lr_name: str, lr: float, betas_name: str, betas: tuple[float, float]) -> None:
+    """Options of a method's own Adam parameter group."""
+    if lr <= 0:
+        raise ValueError(f"`{lr_name}` must be > 0, got {lr}.")
+    if len(betas) != 2 or not all(0.0 <= b < 1.0 for b in betas):
+        raise ValueError(f"`{betas_name}` must be two numbers in [0, 1), got {betas}.")
+
+
 @dataclass
 class HistoryBCConfig(PreTrainedConfig):
     """Common fields of the plugin's policies (not a policy type itself).
@@ -111,10 +131,7 @@ class HistoryBCConfig(PreTrainedConfig):
                 f"part of the history, got key_frames={self.key_frames} with n_obs_steps={self.n_obs_steps} "
                 "(a history of length 1 has no older frames to leave out)."
             )
-        if not self.hidden_dims or any(d <= 0 for d in self.hidden_dims):
-            raise ValueError(
-                f"`hidden_dims` must be a non-empty list of positive sizes, got {self.hidden_dims}."
-            )
+        check_hidden_dims("hidden_dims", self.hidden_dims)
 
     # --- LeRobot hooks -----------------------------------------------------------------------------
     @property

@@ -14,11 +14,14 @@ from collections import deque
 
 import torch
 import torch.nn.functional as F  # noqa: N812
+from lerobot.policies.pretrained import PreTrainedPolicy
 from lerobot.policies.utils import populate_queues
 from lerobot.utils.constants import ACTION
-from torch import Tensor
+from torch import Tensor, nn
 
-from ..hub.card import ModelCardMixin
+from .backbones import PolicyNetwork
+from .configuration_history import HistoryBCConfig
+from .model_card import ModelCardMixin
 from .processor_history import add_key_input, check_finite, key_input_name
 from .schedulers import LOSS_MONITOR_ATTRIBUTE, LossMonitor
 
@@ -144,3 +147,56 @@ def reduce_loss(per_sample: Tensor, reduction: str) -> Tensor:
     if reduction != "mean":
         raise ValueError(f"Unknown reduction {reduction!r}; choose 'mean' or 'none'.")
     return per_sample.mean()
+
+
+class HistoryPolicy(HistoryPolicyMixin, PreTrainedPolicy):
+    """Base of the baseline policies: validates the features, keeps the config, builds the method's
+    networks (:meth:`build`) and starts with an empty history queue. Not a policy type itself."""
+
+    config_class = HistoryBCConfig
+    name = "history_policy"
+
+    def __init__(self, config, **kwargs):
+        super().__init__(config)
+        config.validate_features()
+        self.config = config
+        self.build()
+        self.reset()
+
+    def build(self) -> None:
+        raise NotImplementedError
+
+    def compute_loss(self, batch, reduction: str = "mean"):
+        """Plain BC loss on ``predict``; methods with extra terms override this."""
+        loss = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))
+        return reduce_loss(loss, reduction), {"bc_loss": loss.mean().item()}
+
+    def history_embedding_module(self):
+        """The layer whose output is the history embedding (for the copycat diagnostics' probe)."""
+        return self.network.trunk[-1]
+
+    def param_groups_with(self, module: nn.Module, **options) -> list[dict]:
+        """Optimizer parameter groups: every parameter outside ``module`` (the optimizer preset's
+        options), then ``module``'s own with ``options`` (e.g. lr, betas). Adam is per-parameter, so a
+        group with its own options is a separate Adam inside LeRobot's single optimizer."""
+        own = {id(p) for p in module.parameters()}
+        rest = [p for p in self.parameters() if id(p) not in own]
+        return [{"params": rest}, {"params": list(module.parameters()), **options}]
+
+    def history_network(self, **kwargs) -> PolicyNetwork:
+        return PolicyNetwork(n_frames=self.config.n_obs_steps, **self.config.backbone_kwargs(), **kwargs)
+
+    def key_network(self, **kwargs) -> PolicyNetwork:
+        return PolicyNetwork(
+            n_frames=len(self.config.key_frame_indices), **self.config.backbone_kwargs(), **kwargs
+        )
+
+    def previous_and_current_actions(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """(a_{t-1}, a_t) from an action window (B, 2, A)."""
+        actions = batch[ACTION]
+        if actions.ndim != 3 or actions.shape[1] < 2:
+            raise ValueError(
+                f"{type(self).__name__} needs the previous action: `action` must be (B, 2, A) "
+                f"(action_delta_indices={self.config.action_delta_indices}), got {tuple(actions.shape)}."
+            )
+        return actions[:, -2], actions[:, -1]

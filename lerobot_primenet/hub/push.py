@@ -37,7 +37,7 @@ def prepare_upload(checkpoint: str | Path, repo_id: str, folder: Path, eval_info
 
     import lerobot_primenet  # noqa: F401  (registers the policy types)
 
-    from .card import build_model_card
+    from ..common.model_card import build_model_card
 
     checkpoint = Path(checkpoint)
     config_file = checkpoint / "config.json"

@@ -15,8 +15,8 @@ import torch
 from lerobot.policies.pretrained import PreTrainedPolicy
 from torch import Tensor, nn
 
-from .common.backbones import PolicyNetwork
-from .common.modeling_history import HistoryPolicyMixin, reduce_loss
+from ...common.backbones import PolicyNetwork
+from ...common.modeling_history import HistoryPolicyMixin, reduce_loss
 from .configuration_primenet import PrimeNetConfig
 
 

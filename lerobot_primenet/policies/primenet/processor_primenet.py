@@ -13,7 +13,7 @@ from typing import Any
 import torch
 from lerobot.processor import PolicyAction, PolicyProcessorPipeline
 
-from .common.processor_history import make_history_pre_post_processors
+from ...common.processor_history import make_history_pre_post_processors
 from .configuration_primenet import PrimeNetConfig
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from lerobot.configs import FeatureType, PreTrainedConfig
 
-from .common.configuration_history import HistoryBCConfig, check_choice
+from ...common.configuration_history import HistoryBCConfig, check_choice
 
 MODULE_INPUT_CHOICES = ("key", "history")
 FUSION_CHOICES = ("auto", "output", "late", "middle", "early")

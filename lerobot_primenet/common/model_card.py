@@ -17,72 +17,9 @@ from pathlib import Path
 from huggingface_hub import ModelCard, ModelCardData
 from lerobot.policies.pretrained import _build_card_context
 
+from .method_registry import METHODS
+
 PLUGIN = "lerobot_policy_primenet"
-
-PRIMENET_BIBTEX = """@inproceedings{wen2022fighting,
-  title     = {Fighting Fire with Fire: Avoiding {DNN} Shortcuts through Priming},
-  author    = {Wen, Chuan and Qian, Jianing and Lin, Jierui and Teng, Jiaye and Jayaraman, Dinesh and Gao, Yang},
-  booktitle = {Proceedings of the 39th International Conference on Machine Learning (ICML)},
-  series    = {Proceedings of Machine Learning Research},
-  volume    = {162},
-  pages     = {23723--23750},
-  year      = {2022}
-}"""
-
-# policy type -> (one-paragraph summary, BibTeX of the method's paper)
-METHODS = {
-    "primenet": (
-        "**PrimeNet** (Wen et al., ICML 2022) avoids the *copycat* shortcut of behavioral cloning from "
-        "observation histories, where the policy infers and repeats the previous action. A priming module "
-        "g predicts a coarse action zeta = g(k(x)) from the key input k(x) (the most recent frame); the main "
-        "module f sees the full history x plus stop-gradient(zeta), fused with its late features, and predicts "
-        "the action. Both are trained jointly with the BC loss on both outputs.",
-        PRIMENET_BIBTEX,
-    ),
-    "bc": (
-        "**Behavioral cloning** from the observation history (BC-OH) or, with `observation_input=key`, from the "
-        "key input only (BC-SO): the baselines of the PrimeNet paper.",
-        PRIMENET_BIBTEX,
-    ),
-    "average_ensemble": (
-        "**Average-ensemble** of a BC-OH and a BC-SO network (PrimeNet paper, appendix E).",
-        PRIMENET_BIBTEX,
-    ),
-    "history_dropout": (
-        "**History-dropout** (Bansal et al., ChauffeurNet): BC-OH with dropout on the historical frames.",
-        "@inproceedings{bansal2019chauffeurnet,\n  title = {ChauffeurNet: Learning to Drive by Imitating the Best "
-        "and Synthesizing the Worst},\n  author = {Bansal, Mayank and Krizhevsky, Alex and Ogale, Abhijit},\n"
-        "  booktitle = {Robotics: Science and Systems (RSS)},\n  year = {2019}\n}",
-    ),
-    "keyframe": (
-        "**KeyFrame** (Wen et al., ICML 2021): BC-OH that up-weights action change points, found as the samples "
-        "an action-prediction module predicts worst.",
-        "@inproceedings{wen2021keyframe,\n  title = {Keyframe-Focused Visual Imitation Learning},\n  author = {Wen, "
-        "Chuan and Lin, Jierui and Qian, Jianing and Gao, Yang and Jayaraman, Dinesh},\n  booktitle = {ICML},\n"
-        "  year = {2021}\n}",
-    ),
-    "fca": (
-        "**Fighting Copycat Agents** (Wen et al., NeurIPS 2020): adversarial removal of previous-action "
-        "information from the history embedding.",
-        "@inproceedings{wen2020fighting,\n  title = {Fighting Copycat Agents in Behavioral Cloning from Observation "
-        "Histories},\n  author = {Wen, Chuan and Lin, Jierui and Darrell, Trevor and Jayaraman, Dinesh and Gao, "
-        "Yang},\n  booktitle = {NeurIPS},\n  year = {2020}\n}",
-    ),
-    "rap": (
-        "**Residual Action Prediction** (Chuang et al., ECCV 2022): the history predicts the action residual; a "
-        "single-frame branch predicts the action from the current frame and the detached history embedding.",
-        "@inproceedings{chuang2022resolving,\n  title = {Resolving Copycat Problems in Visual Imitation Learning via "
-        "Residual Action Prediction},\n  author = {Chuang, Chia-Chi and Yang, Donglin and Wen, Chuan and Gao, Yang},\n"
-        "  booktitle = {ECCV},\n  year = {2022}\n}",
-    ),
-    "palr": (
-        "**PALR** (Seo et al., NeurIPS 2023): BC-OH regularised with HSCIC so that the history embedding is "
-        "conditionally independent of the previous action given the current action.",
-        "@inproceedings{seo2023regularized,\n  title = {Regularized Behavior Cloning for Blocking the Leakage of Past "
-        "Action Information},\n  author = {Seo, Seokin and Hwang, HyeongJoo and Yang, Hongseok and Kim, Kee-Eung},\n"
-        "  booktitle = {NeurIPS},\n  year = {2023}\n}",
-    ),
-}
 
 TEMPLATE = """---
 {{ card_data }}
@@ -127,12 +64,12 @@ No evaluation metrics were recorded with this checkpoint.
 {{ config_json }}
 ```
 
-## Citation
+{% if bibtex %}## Citation
 
 ```bibtex
 {{ bibtex }}
 ```
-"""
+{% endif %}"""
 
 
 def metrics_from_eval_info(eval_info: dict | None) -> dict:
@@ -172,9 +109,9 @@ def build_model_card(
     """Render the plugin's model card for ``policy`` (no network access)."""
     config = policy.config
     policy_type = config.type
-    summary, bibtex = METHODS.get(
-        policy_type, (f"A **{policy_type}** policy of the PrimeNet plugin.", PRIMENET_BIBTEX)
-    )
+    method = METHODS.get(policy_type)
+    summary = method.summary if method else f"A **{policy_type}** policy."
+    bibtex = method.citation if method else ""
     context = _build_card_context(cfg, dataset_meta, config.input_features, config.output_features)
     env = None
     env_args = "--env.type=<env> --env.task=<task>"

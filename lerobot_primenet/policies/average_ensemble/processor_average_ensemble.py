@@ -1,0 +1,6 @@
+"""Pre/post-processors of the average_ensemble policy: the plugin's shared history pipeline (LeRobot looks up
+``make_average_ensemble_pre_post_processors`` here by convention)."""
+
+from ...common.processor_history import make_history_pre_post_processors
+
+make_average_ensemble_pre_post_processors = make_history_pre_post_processors
