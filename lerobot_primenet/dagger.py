@@ -7,7 +7,7 @@ Rounds of: train the learner on the aggregated dataset; roll it out in the env; 
 state with the privileged expert (which sees the true state, ``info["true_observation"]``: the shipped
 MuJoCo expert, or on ``urban_driving`` the rule-based driver that recorded the demonstrations); append
 those (observation as the policy sees it, expert action) frames to the aggregated dataset, in exactly
-the layout the recorder writes (:func:`lerobot_primenet.datasets.recording.recording_env`). The budget
+the layout the recorder writes (the env type's :meth:`lerobot_primenet.tasks.Task.recording`). The budget
 is counted in expert queries (the paper: 8k on MuJoCo), split evenly over the rounds; a final training
 pass follows the last aggregation.
 
@@ -55,8 +55,9 @@ from lerobot.envs.utils import preprocess_observation
 from lerobot.utils.constants import ACTION
 
 from .common.cli import parse_dataclass
-from .datasets.recording import RECORDING_INFO, RecordingEnv, appending_to, checked_frame, recording_env
+from .datasets.recording import RECORDING_INFO, appending_to, checked_frame
 from .envs import MujocoPOMDPEnv, UrbanDrivingEnv
+from .tasks import RecordingEnv, get_task
 from .training import open_training_dataset, steps_for_epochs, train_policy
 
 ENV_TYPES = ("mujoco_pomdp", "urban_driving")
@@ -129,7 +130,7 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
         raise ValueError("Need epochs_per_pass >= 0, and steps_per_round >= 0 when epochs_per_pass is 0.")
     env_cfg = env_config(args)
     if expert is None:
-        expert = default_expert(args)
+        expert = get_task(env_cfg).expert(env_cfg, args.expert)
     torch.manual_seed(args.seed)
     root = out / "dataset"
     shutil.copytree(args.dataset_root, root)
@@ -144,7 +145,7 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
         preprocessor,
         postprocessor,
     )
-    rec = recording_env(env_cfg)
+    rec = get_task(env_cfg).recording(env_cfg)
     log = {"args": asdict(args), "initial_frames": initial_frames, "rounds": [], "passes": []}
     episode = 0
     per_round = [
@@ -205,25 +206,6 @@ def env_config(args: DAggerArgs) -> MujocoPOMDPEnv | UrbanDrivingEnv:
     if args.env == "urban_driving":
         return UrbanDrivingEnv(traffic=args.traffic, **length)  # it rejects an unknown traffic level
     raise ValueError(f"Unknown env {args.env!r}; choose one of {list(ENV_TYPES)}.")
-
-
-def default_expert(args: DAggerArgs) -> Callable[[np.ndarray], np.ndarray]:
-    """The privileged expert named by ``args.expert`` for ``args.env``."""
-    if args.env == "urban_driving":
-        from .experts.driving import DrivingExpert
-
-        if args.expert != "shipped":
-            raise ValueError(
-                f"urban_driving has one expert, the rule-based driver (expert=shipped), not {args.expert!r}."
-            )
-        return DrivingExpert()
-    from .experts.expert import Expert
-
-    if args.expert == "shipped":
-        return Expert.shipped(args.task)
-    if args.expert.startswith("shipped:"):
-        return Expert.shipped(args.expert.removeprefix("shipped:"))
-    return Expert.load(args.expert)
 
 
 @torch.no_grad()

@@ -50,3 +50,24 @@ def train_steps(policy, batch, steps: int = 1, lr: float = 1e-3) -> list[float]:
         optimizer.step()
         losses.append(loss.item())
     return losses
+
+
+def fast_train_in_process(repo_id: str, root, policy_config, output_dir, steps: int, batch_size: int) -> dict:
+    """``lerobot_primenet.fast_train`` in this process on a local dataset, one checkpoint at the end;
+    returns its result (the checkpoint is ``output_dir/checkpoints/last/pretrained_model``)."""
+    from lerobot.configs.default import DatasetConfig, WandBConfig
+    from lerobot.configs.train import TrainPipelineConfig
+
+    from lerobot_primenet.fast_train import train_fast
+
+    cfg = TrainPipelineConfig(
+        dataset=DatasetConfig(repo_id=repo_id, root=str(root)),
+        policy=policy_config,
+        output_dir=output_dir,
+        steps=steps,
+        batch_size=batch_size,
+        save_freq=steps,
+        log_freq=max(1, steps // 2),
+        wandb=WandBConfig(enable=False),
+    )
+    return train_fast(cfg)

@@ -44,26 +44,16 @@ def toy_method():
 def test_a_method_in_one_module_trains_with_fast_train_saves_reloads_and_has_a_card(
     toy_method, state_dataset, tmp_path
 ):
-    from lerobot.configs.default import DatasetConfig, WandBConfig
-    from lerobot.configs.train import TrainPipelineConfig
     from lerobot.policies import get_policy_class, make_policy_config, make_pre_post_processors
+    from primenet_test_utils import fast_train_in_process
 
     from lerobot_primenet.common.model_card import build_model_card
-    from lerobot_primenet.fast_train import train_fast
 
     assert ("toy_mean_frame", {}) in method_variants()
     config = make_policy_config("toy_mean_frame", device="cpu", push_to_hub=False)
-    cfg = TrainPipelineConfig(
-        dataset=DatasetConfig(repo_id=state_dataset.repo_id, root=str(state_dataset.root)),
-        policy=config,
-        output_dir=tmp_path / "run",
-        steps=12,
-        batch_size=8,
-        save_freq=12,
-        log_freq=6,
-        wandb=WandBConfig(enable=False),
+    result = fast_train_in_process(
+        state_dataset.repo_id, state_dataset.root, config, tmp_path / "run", steps=12, batch_size=8
     )
-    result = train_fast(cfg)
     assert result["steps"] == 12 and torch.isfinite(torch.tensor(result["final_loss"]))
 
     checkpoint = tmp_path / "run/checkpoints/last/pretrained_model"

@@ -68,3 +68,17 @@ def test_recording_never_overwrites(tmp_path):
     (tmp_path / "exists").mkdir()
     with pytest.raises(FileExistsError, match="nothing was overwritten"):
         record_dataset(MujocoPOMDPEnv(task="Hopper-v5"), None, "local/x", tmp_path / "exists", 10)
+
+
+def test_recordings_use_every_env_option_of_the_config():
+    """The recorder builds its env from the config's gym kwargs: frame skip and Ant's contact forces too."""
+    from lerobot_primenet.tasks import get_task
+
+    skipped = MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity", frame_skip=1)
+    rec = get_task(skipped).recording(skipped)
+    assert rec.env.unwrapped.frame_skip == 1 and rec.settings["frame_skip"] == 1
+    rec.env.close()
+    ant = MujocoPOMDPEnv(task="Ant-v5", pomdp="noisy_velocity", contact_forces=True)
+    rec = get_task(ant).recording(ant)
+    assert rec.features["observation.state"]["shape"] == (105,) and rec.settings["contact_forces"]
+    rec.env.close()

@@ -90,8 +90,8 @@ def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
     state Diffusion and VQ-BeT require; evaluation reads that layout back from each checkpoint."""
     from lerobot.datasets import LeRobotDataset
 
-    from lerobot_primenet.bench.evaluate import driving_observation_layout
     from lerobot_primenet.diagnostics import load_checkpoint
+    from lerobot_primenet.tasks.urban_driving import observation_layout as driving_observation_layout
 
     stock = {"image_channels": 3, "blank_state": True}
     driving = {

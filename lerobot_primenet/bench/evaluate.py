@@ -15,25 +15,24 @@ import time
 from pathlib import Path
 
 import torch
-from lerobot.envs import make_env_pre_post_processors
+from lerobot.envs import EnvConfig, make_env_pre_post_processors
 from lerobot.scripts.lerobot_eval import eval_policy
-from lerobot.utils.constants import OBS_STATE
 
 from ..diagnostics import load_checkpoint
 from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
-from ..envs.configuration_urban_driving import IMAGE_KEY as DRIVING_IMAGE_KEY
-from ..envs.configuration_urban_driving import TRAFFIC_LEVELS
+from ..tasks import get_task
 
 
 def evaluate_checkpoint(
     checkpoint: str | Path,
-    env_cfg: MujocoPOMDPEnv | UrbanDrivingEnv,
+    env_cfg: EnvConfig,
     n_episodes: int,
     batch_size: int,
     seed: int,
     loaded=None,
 ) -> dict:
-    """Returns and success rate (and, for driving, the NoCrash route metrics) over ``n_episodes``."""
+    """Returns and success rate over ``n_episodes``, with the env type's own metrics (driving: the NoCrash
+    route metrics)."""
     policy, preprocessor, postprocessor = loaded or load_checkpoint(checkpoint)
     envs = env_cfg.create_envs(n_envs=min(batch_size, n_episodes), use_async_envs=False)
     env = envs[env_cfg.type][0]
@@ -54,7 +53,7 @@ def evaluate_checkpoint(
                 max_episodes_rendered=0,
                 start_seed=seed,
             )
-        routes = [r for sub in getattr(env, "envs", []) for r in getattr(sub.unwrapped, "route_log", [])]
+        task_metrics = get_task(env_cfg).episode_metrics(env, len(info["per_episode"]))
     finally:
         env.close()
     returns = [episode["sum_reward"] for episode in info["per_episode"]]
@@ -65,55 +64,35 @@ def evaluate_checkpoint(
         "n_episodes": len(returns),
         "eval_s": time.perf_counter() - start,
     }
-    if isinstance(env_cfg, UrbanDrivingEnv):
-        if len(routes) != len(returns):
-            raise RuntimeError(f"{len(routes)} route logs for {len(returns)} evaluated episodes.")
-        result.update(route_summary(routes))
+    result.update(task_metrics)
     return result
 
 
-def route_summary(routes: list[dict]) -> dict:
-    """CARLA NoCrash's metrics over routes: % success / collision / timeout (+ off-road), mean % progress."""
-    n = len(routes)
-    return {
-        "pc_success": 100.0 * sum(r["is_success"] for r in routes) / n,
-        "pc_collision": 100.0 * sum(r["collision"] for r in routes) / n,
-        "pc_off_road": 100.0 * sum(r["off_road"] for r in routes) / n,
-        "pc_timeout": 100.0 * sum(r["timeout"] for r in routes) / n,
-        "n_timeout": int(sum(r["timeout"] for r in routes)),
-        "progress": float(sum(r["progress"] for r in routes) / n),
-        "red_light_violations": int(sum(r["red_light_violations"] for r in routes)),
-    }
-
-
-def evaluate_driving(
-    checkpoint: str | Path, n_episodes: int, batch_size: int, seed: int, levels=TRAFFIC_LEVELS, **env_options
+def evaluate_suites(
+    checkpoint: str | Path,
+    env_cfg: EnvConfig,
+    n_episodes: int,
+    batch_size: int,
+    seed: int,
+    suites: list[str] | None = None,
 ) -> dict:
-    """NoCrash-style: ``n_episodes`` seeded routes at each traffic level (the same routes for every policy).
+    """:func:`evaluate_checkpoint` in every evaluation suite of the env type's task (driving: each traffic
+    level, NoCrash-style, on the same seeded routes), ``suites`` of them if given, keyed by suite name.
 
-    The observation layout (grayscale or 3-channel frames, a blank state or none) is the one the
-    policy was trained on, read from its input features unless ``env_options`` name it."""
+    ``env_cfg`` is first put in the observation layout the policy was trained on (driving: grayscale or
+    3-channel frames, a blank state or none, read from its input features)."""
     loaded = load_checkpoint(checkpoint)
-    env_options = {**driving_observation_layout(loaded[0].config), **env_options}
-    return {
-        level: evaluate_checkpoint(
-            checkpoint, UrbanDrivingEnv(traffic=level, **env_options), n_episodes, batch_size, seed, loaded
-        )
-        for level in levels
-    }
-
-
-def driving_observation_layout(policy_config) -> dict:
-    """``UrbanDrivingEnv`` options matching a policy's inputs: ``image_channels`` from its frame's
-    shape (C, H, W), ``blank_state`` if it takes ``observation.state``."""
-    features = policy_config.input_features
-    if DRIVING_IMAGE_KEY not in features:
+    task = get_task(env_cfg)
+    available = task.evaluation_suites(task.for_policy(env_cfg, loaded[0].config))
+    unknown = set(suites or []) - set(available)
+    if unknown:
         raise ValueError(
-            f"The policy has no {DRIVING_IMAGE_KEY!r} input (it has {sorted(features)}): not a driving policy."
+            f"Unknown evaluation suite(s) {sorted(unknown)}; {env_cfg.type} has {sorted(available)}."
         )
     return {
-        "image_channels": int(features[DRIVING_IMAGE_KEY].shape[0]),
-        "blank_state": OBS_STATE in features,
+        name: evaluate_checkpoint(checkpoint, suite, n_episodes, batch_size, seed, loaded)
+        for name, suite in available.items()
+        if suites is None or name in suites
     }
 
 
@@ -131,7 +110,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--driving", action="store_true", help="urban driving, every traffic level")
     args = parser.parse_args(argv)
     if args.driving:
-        result = evaluate_driving(args.checkpoint, args.episodes, args.batch_size, args.seed)
+        result = evaluate_suites(
+            args.checkpoint, UrbanDrivingEnv(), args.episodes, args.batch_size, args.seed
+        )
         print(json.dumps(result, indent=2))
         return result
     env_cfg = MujocoPOMDPEnv(

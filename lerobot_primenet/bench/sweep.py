@@ -218,22 +218,15 @@ def prepare_dataset(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
 
 def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
     from ..datasets import expert_actor, record_dataset
-    from ..envs import UrbanDrivingEnv
+    from ..tasks import get_task
 
     tmp = root.with_name(root.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
-    if bench.driving:
-        from ..experts.driving import DrivingExpert
-
-        actor = None if bench.demonstrator == "random" else expert_actor(DrivingExpert())
-        env_cfg = UrbanDrivingEnv(
-            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **method.env_overrides
-        )
-    else:
-        from ..experts.expert import Expert
-
-        actor = None if bench.demonstrator == "random" else expert_actor(Expert.shipped(bench.expert_name))
-        env_cfg = mujoco_env_config(bench, method, render_every=25)
+    env_cfg = recording_env_config(bench, method)
+    expert = "shipped" if bench.driving else f"shipped:{bench.expert_name}"
+    actor = (
+        None if bench.demonstrator == "random" else expert_actor(get_task(env_cfg).expert(env_cfg, expert))
+    )
     record_dataset(
         env_cfg,
         actor,
@@ -246,6 +239,17 @@ def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
         action_noise_fraction=bench.dart_noise_fraction,
     )
     tmp.rename(root)
+
+
+def recording_env_config(bench: Benchmark, method: Method):
+    """The env config the benchmark's demonstrations are recorded in, in the method's observation layout."""
+    if bench.driving:
+        from ..envs import UrbanDrivingEnv
+
+        return UrbanDrivingEnv(
+            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **method.env_overrides
+        )
+    return mujoco_env_config(bench, method, render_every=25)
 
 
 def mujoco_env_config(bench: Benchmark, method: Method, render_every: int):
@@ -390,7 +394,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     A run whose training finished (``trained.json``) but whose evaluation did not is only evaluated;
     with ``eval_points`` > 1 each evaluated checkpoint is recorded in ``evaluations.json`` (and then
     deleted, unless it is the last), so an interrupted evaluation resumes where it stopped."""
-    from .evaluate import evaluate_checkpoint, evaluate_driving
+    from .evaluate import evaluate_checkpoint, evaluate_suites
 
     bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
     out = run_dir(cfg, bench_name, method_name, seed)
@@ -408,13 +412,15 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
     eval_seed = 100_000 + 1000 * seed
     if bench.driving:
-        levels = evaluate_driving(
+        from ..envs import UrbanDrivingEnv
+
+        levels = evaluate_suites(  # the observation layout is read from the checkpoint
             checkpoint,
+            UrbanDrivingEnv(**_episode_length(bench)),
             cfg.eval_episodes,
             cfg.eval_batch_size,
             eval_seed,
             bench.traffic_levels,
-            **_episode_length(bench),  # the observation layout is read from the checkpoint
         )
         metrics = {
             "benchmark": bench_name,

@@ -1,9 +1,10 @@
 """Record rollouts of the plugin's env types into a local LeRobotDataset v3.
 
-What is recorded is exactly what the policy will see at evaluation time: the env type's POMDP
-observation (``observation.state``; for ``urban_driving`` one grayscale frame per step,
-``observation.images.top``, the frame history being stacked at load time) and the action taken. The env settings used (task, POMDP mode,
-noise) are written to ``meta/primenet_recording.json`` beside the dataset, so a dataset recorded in
+What is recorded is exactly what the policy will see at evaluation time, in the layout of the env
+type's task (:meth:`lerobot_primenet.tasks.Task.recording`): for ``mujoco_pomdp`` the POMDP observation
+(``observation.state``), for ``urban_driving`` one grayscale frame per step (``observation.images.top``;
+the frame history is stacked at load time), and the action taken. The env settings used (task, POMDP
+mode, noise) are written to ``meta/primenet_recording.json`` beside the dataset, so a dataset recorded in
 one POMDP mode is never mistaken for another (:func:`read_recording_info`).
 """
 
@@ -15,20 +16,15 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-import PIL.Image
 from lerobot.datasets import LeRobotDataset
 from lerobot.datasets.io_utils import load_stats, write_stats
+from lerobot.envs import EnvConfig
 from tqdm import tqdm
 
-from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv, make_mujoco_pomdp_env
-from ..envs.configuration_urban_driving import IMAGE_KEY as URBAN_IMAGE_KEY
-from ..envs.configuration_urban_driving import PRIVILEGED_FEATURES
-from ..envs.mujoco_pomdp import OBSERVATION_KEYS
+from ..tasks import get_task
 
 RECORDING_INFO = "meta/primenet_recording.json"
-EXPERT_STATE_KEY = "expert.state"  # driving: the privileged state of each frame (PRIVILEGED_FEATURES)
 
 # actor(observation, info, rng) -> action; `info["true_observation"]` carries the clean state.
 Actor = Callable[[np.ndarray, dict, np.random.Generator], np.ndarray]
@@ -84,99 +80,6 @@ class DARTNoise:
         return {"std": self.std, "fraction": self.fraction, "burst_steps": list(self.burst_steps)}
 
 
-@dataclass
-class RecordingEnv:
-    """What a recorder needs from an env type: the env, the dataset features and the frame layout
-    (shared by :func:`record_dataset` and DAgger's aggregation, so both write the same frames)."""
-
-    env: gym.Env
-    features: dict
-    to_frame: Callable[[dict, dict], dict]  # (observation, info) -> dataset frame
-    actor_input: Callable[[dict], np.ndarray]
-    task: str
-    settings: dict
-
-
-def recording_env(env_cfg, use_videos: bool = False) -> RecordingEnv:
-    if isinstance(env_cfg, MujocoPOMDPEnv):
-        env = make_mujoco_pomdp_env(
-            env_cfg.task,
-            pomdp=env_cfg.pomdp,
-            velocity_noise_std=env_cfg.velocity_noise_std,
-            episode_length=env_cfg.episode_length,
-            render_mode=None,
-            observation_keys=tuple(env_cfg.observation_keys),
-        )
-        keys = env.observation_keys
-        obs_dim = env.observation_space[keys[0]].shape[0]
-        names = [f"obs_{i}" for i in range(obs_dim)]
-        features = {
-            OBSERVATION_KEYS[k]: {"dtype": "float32", "shape": (obs_dim,), "names": names} for k in keys
-        }
-        features["action"] = _action_feature([f"act_{i}" for i in range(env.action_space.shape[0])])
-        settings = {
-            "task": env_cfg.task,
-            "pomdp": env_cfg.pomdp,
-            "velocity_noise_std": env_cfg.velocity_noise_std,
-            "observation_keys": list(keys),
-        }
-        return RecordingEnv(
-            env,
-            features,
-            lambda obs, info: {OBSERVATION_KEYS[k]: obs[k] for k in keys},
-            lambda obs: obs[keys[0]],
-            f"{env_cfg.task} ({env_cfg.pomdp})",
-            settings,
-        )
-    if isinstance(env_cfg, UrbanDrivingEnv):
-        env = env_cfg.make(render_mode=None)
-        h, w, c = env_cfg.frame_height, env_cfg.frame_width, env_cfg.image_channels
-        features = {
-            URBAN_IMAGE_KEY: {
-                "dtype": "video" if use_videos else "image",
-                "shape": (h, w, c),
-                "names": ["height", "width", "channels"],
-            },
-            "action": _action_feature(["steer", "accel"]),
-            # the privileged state, for analysis and diagnostics (e.g. do(x) on moving samples); not an
-            # "observation." key, so no policy ever receives it
-            EXPERT_STATE_KEY: {
-                "dtype": "float32",
-                "shape": (len(PRIVILEGED_FEATURES),),
-                "names": list(PRIVILEGED_FEATURES),
-            },
-        }
-        if env_cfg.blank_state:
-            features[OBSERVATION_KEYS["agent_pos"]] = {"dtype": "float32", "shape": (1,), "names": ["blank"]}
-
-        def frame(obs: dict, info: dict) -> dict:
-            top = obs["pixels"]["top"]
-            # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
-            row = {
-                URBAN_IMAGE_KEY: PIL.Image.fromarray(top[..., 0], mode="L") if c == 1 else top,
-                EXPERT_STATE_KEY: np.asarray(info["true_observation"], dtype=np.float32),
-            }
-            if env_cfg.blank_state:
-                row[OBSERVATION_KEYS["agent_pos"]] = obs["agent_pos"]
-            return row
-
-        return RecordingEnv(
-            env,
-            features,
-            frame,
-            lambda obs: obs["pixels"]["top"],
-            env.unwrapped.task_description,
-            {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[URBAN_IMAGE_KEY]["dtype"]},
-        )
-    raise TypeError(
-        f"Cannot record env type {getattr(env_cfg, 'type', env_cfg)!r}: use mujoco_pomdp or urban_driving."
-    )
-
-
-def _action_feature(names: list[str]) -> dict:
-    return {"dtype": "float32", "shape": (len(names),), "names": names}
-
-
 class NonFiniteFrameError(ValueError):
     """A frame to be recorded holds NaN or inf."""
 
@@ -194,7 +97,7 @@ def checked_frame(frame: dict, episode: int, frame_index: int) -> dict:
 
 
 def record_dataset(
-    env_cfg: MujocoPOMDPEnv | UrbanDrivingEnv,
+    env_cfg: EnvConfig,
     actor: Actor | None,
     repo_id: str,
     root: str | Path,
@@ -220,7 +123,7 @@ def record_dataset(
     if num_frames <= 0:
         raise ValueError(f"num_frames must be positive, got {num_frames}.")
     noise = DARTNoise(action_noise_std, action_noise_fraction)
-    rec = recording_env(env_cfg, use_videos)
+    rec = get_task(env_cfg).recording(env_cfg, use_videos)
     env = rec.env
     if actor is None:
         actor = random_actor(env.action_space.low, env.action_space.high)

@@ -19,7 +19,6 @@ from .mujoco_pomdp import (
     POMDP_MODES,
     fps_of,
     make_mujoco_pomdp_env,
-    register_gym_env,
 )
 
 
@@ -99,7 +98,6 @@ class MujocoPOMDPEnv(EnvConfig):
         self.features = {ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
         for key in self.observation_keys:
             self.features[key] = PolicyFeature(type=kinds[key], shape=(obs_dim,))
-        register_gym_env()
 
     @property
     def gym_id(self) -> str:

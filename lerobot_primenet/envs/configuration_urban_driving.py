@@ -12,26 +12,17 @@ from dataclasses import dataclass, field
 
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs import EnvConfig
-from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
+from lerobot.utils.constants import ACTION, OBS_STATE
 
-GYM_ID = "lerobot_primenet/UrbanDriving-v0"
-TRAFFIC_LEVELS = ("empty", "regular", "dense")  # CARLA NoCrash's
-TRAFFIC_CHOICES = (*TRAFFIC_LEVELS, "mixed")
-# DART noise of the driving demonstrations: bursts on 10% of the steps (recorder and expert benchmark)
-DRIVING_DART_NOISE = {"std": 0.4, "fraction": 0.1}
-LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
-IMAGE_CHANNEL_CHOICES = (1, 3)  # grayscale, or grayscale repeated for torchvision (ImageNet-style) backbones
-IMAGE_KEY = f"{OBS_IMAGES}.top"
-# Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
-PRIVILEGED_FEATURES = (
-    "speed",  # [m/s]
-    "lateral_offset",  # [m] from the nearest lane centre (+y)
-    "heading",  # [rad]
-    "leader_gap",  # [m] bumper to bumper to the car ahead in the ego lane (capped at SENSOR_RANGE)
-    "leader_speed",  # [m/s] (the ego's speed when there is none)
-    "stop_line_distance",  # [m] front bumper to the next stop line (capped at SENSOR_RANGE)
-    "light_state",  # 0 green, 1 amber, 2 red (of that next light; 0 when none)
-    "progress",  # share of the route driven, in [0, 1]
+from .urban_driving_spec import (  # noqa: F401  (re-exported: the env type's public names)
+    DRIVING_DART_NOISE,
+    GYM_ID,
+    IMAGE_CHANNEL_CHOICES,
+    IMAGE_KEY,
+    LIGHT_MODE_CHOICES,
+    PRIVILEGED_FEATURES,
+    TRAFFIC_CHOICES,
+    TRAFFIC_LEVELS,
 )
 
 
@@ -95,7 +86,6 @@ class UrbanDrivingEnv(EnvConfig):
         if self.blank_state:
             self.features["agent_pos"] = PolicyFeature(type=FeatureType.STATE, shape=(1,))
             self.features_map.setdefault("agent_pos", OBS_STATE)
-        register_gym_env()
 
     @property
     def gym_id(self) -> str:
@@ -120,21 +110,3 @@ class UrbanDrivingEnv(EnvConfig):
     @property
     def max_episode_steps(self) -> int:
         return self.episode_length
-
-    def make(self, render_mode: str | None = "rgb_array"):
-        """Build one env with these settings (what ``lerobot-eval`` builds through ``gym.make``)."""
-        from .urban_driving import make_urban_driving_env
-
-        return make_urban_driving_env(render_mode=render_mode, **self.gym_kwargs)
-
-
-def register_gym_env() -> None:
-    """Register the gym id by entry-point string, so highway-env is imported only when an env is made."""
-    import gymnasium as gym
-
-    if GYM_ID not in gym.registry:
-        gym.register(
-            id=GYM_ID,
-            entry_point="lerobot_primenet.envs.urban_driving:make_urban_driving_env",
-            disable_env_checker=True,
-        )

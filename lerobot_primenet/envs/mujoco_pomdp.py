@@ -255,8 +255,3 @@ def make_mujoco_pomdp_env(
         observation_keys=tuple(observation_keys),
         reward_scale=1.0 / ratio,
     )
-
-
-def register_gym_env() -> None:
-    if GYM_ID not in gym.registry:
-        gym.register(id=GYM_ID, entry_point=make_mujoco_pomdp_env, disable_env_checker=True)

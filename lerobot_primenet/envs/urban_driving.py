@@ -27,7 +27,6 @@ from highway_env.envs.common.observation import ObservationType
 from highway_env.road.graphics import RoadGraphics, WorldSurface
 from highway_env.road.road import RoadNetwork
 
-from .configuration_urban_driving import IMAGE_CHANNEL_CHOICES, TRAFFIC_CHOICES, TRAFFIC_LEVELS
 from .urban_corridor import (
     GREEN,
     LANE_WIDTH,
@@ -38,8 +37,8 @@ from .urban_corridor import (
     SignalAwareIDMVehicle,
     TrafficLight,
 )
+from .urban_driving_spec import IMAGE_CHANNEL_CHOICES, LIGHT_MODE_CHOICES, TRAFFIC_CHOICES, TRAFFIC_LEVELS
 
-LIGHT_MODES = ("approach", "fixed_cycle")
 # mean spacing [m] between spawned cars on each lane, per traffic level
 TRAFFIC_SPACING = {"empty": None, "regular": 45.0, "dense": 22.0}
 
@@ -144,8 +143,10 @@ class UrbanCorridorEnv(AbstractEnv):
             raise ValueError(
                 f"Unknown traffic level {c['traffic']!r}; choose one of {list(TRAFFIC_CHOICES)}."
             )
-        if c["light_mode"] not in LIGHT_MODES:
-            raise ValueError(f"Unknown light_mode {c['light_mode']!r}; choose one of {list(LIGHT_MODES)}.")
+        if c["light_mode"] not in LIGHT_MODE_CHOICES:
+            raise ValueError(
+                f"Unknown light_mode {c['light_mode']!r}; choose one of {list(LIGHT_MODE_CHOICES)}."
+            )
         if c["image_channels"] not in IMAGE_CHANNEL_CHOICES:
             raise ValueError(
                 f"image_channels must be one of {list(IMAGE_CHANNEL_CHOICES)}, got {c['image_channels']!r}."

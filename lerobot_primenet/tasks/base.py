@@ -1,0 +1,87 @@
+"""What every env type gives the plugin's tools (recorder, DAgger, evaluation, sweeps): a :class:`Task`.
+
+An env type is a LeRobot ``EnvConfig`` (``--env.type=<type>``) whose gym id builds the env through
+``gym.make(env_cfg.gym_id, **env_cfg.gym_kwargs)``. Its task says how a rollout becomes dataset frames,
+which privileged expert labels it, which env variants an evaluation covers (e.g. traffic levels) and which
+metrics beyond return and success it reports. The tools look the task up by the config's type and hold no
+env-type branches, so a new env type is one module with its config, its gym registration and one
+:func:`register_task`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from lerobot.envs import EnvConfig
+
+
+@dataclass
+class RecordingEnv:
+    """What a recorder needs from an env type: the env, the dataset features and the frame layout
+    (shared by the recorder and DAgger's aggregation, so both write the same frames)."""
+
+    env: gym.Env
+    features: dict
+    to_frame: Callable[[dict, dict], dict]  # (observation, info) -> dataset frame
+    actor_input: Callable[[dict], np.ndarray]  # observation -> what a (non-privileged) actor sees
+    task: str  # the dataset's task string
+    settings: dict  # the env settings written beside the dataset (meta/primenet_recording.json)
+
+
+class Task:
+    """The interface of one env type (``env_type`` = its ``EnvConfig`` type name)."""
+
+    env_type: str = ""
+
+    def recording(self, env_cfg: EnvConfig, use_videos: bool = False) -> RecordingEnv:
+        """The env of ``env_cfg`` (no rendering) with the dataset layout its rollouts are recorded in."""
+        raise NotImplementedError
+
+    def expert(self, env_cfg: EnvConfig, name: str = "shipped") -> Callable[[np.ndarray], np.ndarray]:
+        """The privileged expert ``name`` (``"shipped"``: the env's default), acting on
+        ``info["true_observation"]``."""
+        raise NotImplementedError
+
+    def evaluation_suites(self, env_cfg: EnvConfig) -> dict[str, EnvConfig]:
+        """The env variants an evaluation scores separately, by name; one (``""``) by default."""
+        return {"": env_cfg}
+
+    def for_policy(self, env_cfg: EnvConfig, policy_config) -> EnvConfig:
+        """``env_cfg`` in the observation layout a trained policy reads (default: unchanged)."""
+        return env_cfg
+
+    def episode_metrics(self, env: gym.vector.VectorEnv, n_episodes: int) -> dict:
+        """Metrics beyond return and success over the ``n_episodes`` just evaluated in ``env``."""
+        return {}
+
+
+def make_env(env_cfg: EnvConfig, render_mode: str | None = None) -> gym.Env:
+    """One env of ``env_cfg``, built as ``lerobot-eval`` builds its envs: ``gym.make`` on the config's
+    gym id and keyword arguments."""
+    return gym.make(env_cfg.gym_id, disable_env_checker=True, render_mode=render_mode, **env_cfg.gym_kwargs)
+
+
+TASKS: dict[str, Task] = {}
+
+
+def register_task(task: Task) -> Task:
+    """Make ``task`` the one of its env type; its ``EnvConfig`` must be registered with LeRobot."""
+    if task.env_type not in EnvConfig.get_known_choices():
+        raise ValueError(
+            f"No EnvConfig is registered as {task.env_type!r}: decorate the env's config with "
+            f"@EnvConfig.register_subclass({task.env_type!r})."
+        )
+    TASKS[task.env_type] = task
+    return task
+
+
+def get_task(env: str | EnvConfig) -> Task:
+    """The task of an env type (its name or a config of it), naming the known types otherwise."""
+    env_type = env if isinstance(env, str) else env.type
+    try:
+        return TASKS[env_type]
+    except KeyError:
+        raise KeyError(f"No task is registered for env type {env_type!r}; known: {sorted(TASKS)}.") from None

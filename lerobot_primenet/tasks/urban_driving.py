@@ -1,0 +1,111 @@
+"""The ``urban_driving`` task: image-based driving on highway-env (the CARLA stand-in), recorded as one
+frame per step plus the privileged state, the rule-based driver as expert, evaluated per traffic level
+with CARLA NoCrash's route metrics."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import PIL.Image
+from lerobot.utils.constants import OBS_STATE
+
+from ..envs.configuration_urban_driving import IMAGE_KEY, PRIVILEGED_FEATURES, TRAFFIC_LEVELS, UrbanDrivingEnv
+from ..envs.mujoco_pomdp import OBSERVATION_KEYS
+from .base import RecordingEnv, Task, make_env, register_task
+from .mujoco_pomdp import action_feature
+
+EXPERT_STATE_KEY = "expert.state"  # the privileged state of each frame (PRIVILEGED_FEATURES)
+
+
+def route_summary(routes: list[dict]) -> dict:
+    """CARLA NoCrash's metrics over routes: % success / collision / timeout (+ off-road), mean % progress."""
+    n = len(routes)
+    return {
+        "pc_success": 100.0 * sum(r["is_success"] for r in routes) / n,
+        "pc_collision": 100.0 * sum(r["collision"] for r in routes) / n,
+        "pc_off_road": 100.0 * sum(r["off_road"] for r in routes) / n,
+        "pc_timeout": 100.0 * sum(r["timeout"] for r in routes) / n,
+        "n_timeout": int(sum(r["timeout"] for r in routes)),
+        "progress": float(sum(r["progress"] for r in routes) / n),
+        "red_light_violations": int(sum(r["red_light_violations"] for r in routes)),
+    }
+
+
+def observation_layout(policy_config) -> dict:
+    """``UrbanDrivingEnv`` options matching a policy's inputs: ``image_channels`` from its frame's
+    shape (C, H, W), ``blank_state`` if it takes ``observation.state``."""
+    features = policy_config.input_features
+    if IMAGE_KEY not in features:
+        raise ValueError(
+            f"The policy has no {IMAGE_KEY!r} input (it has {sorted(features)}): not a driving policy."
+        )
+    return {"image_channels": int(features[IMAGE_KEY].shape[0]), "blank_state": OBS_STATE in features}
+
+
+class UrbanDrivingTask(Task):
+    env_type = "urban_driving"
+
+    def recording(self, env_cfg: UrbanDrivingEnv, use_videos: bool = False) -> RecordingEnv:
+        env = make_env(env_cfg)
+        h, w, c = env_cfg.frame_height, env_cfg.frame_width, env_cfg.image_channels
+        features = {
+            IMAGE_KEY: {
+                "dtype": "video" if use_videos else "image",
+                "shape": (h, w, c),
+                "names": ["height", "width", "channels"],
+            },
+            "action": action_feature(["steer", "accel"]),
+            # the privileged state, for analysis and diagnostics (e.g. do(x) on moving samples); not an
+            # "observation." key, so no policy ever receives it
+            EXPERT_STATE_KEY: {
+                "dtype": "float32",
+                "shape": (len(PRIVILEGED_FEATURES),),
+                "names": list(PRIVILEGED_FEATURES),
+            },
+        }
+        if env_cfg.blank_state:
+            features[OBSERVATION_KEYS["agent_pos"]] = {"dtype": "float32", "shape": (1,), "names": ["blank"]}
+
+        def frame(obs: dict, info: dict) -> dict:
+            top = obs["pixels"]["top"]
+            # 8-bit grayscale goes in as a PIL "L" image (LeRobot's array path takes 1-channel arrays as depth)
+            row = {
+                IMAGE_KEY: PIL.Image.fromarray(top[..., 0], mode="L") if c == 1 else top,
+                EXPERT_STATE_KEY: np.asarray(info["true_observation"], dtype=np.float32),
+            }
+            if env_cfg.blank_state:
+                row[OBSERVATION_KEYS["agent_pos"]] = obs["agent_pos"]
+            return row
+
+        return RecordingEnv(
+            env,
+            features,
+            frame,
+            lambda obs: obs["pixels"]["top"],
+            env.unwrapped.task_description,
+            {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[IMAGE_KEY]["dtype"]},
+        )
+
+    def expert(self, env_cfg: UrbanDrivingEnv, name: str = "shipped"):
+        from ..experts.driving import DrivingExpert
+
+        if name != "shipped":
+            raise ValueError(f"urban_driving has one expert, the rule-based driver (shipped), not {name!r}.")
+        return DrivingExpert()
+
+    def evaluation_suites(self, env_cfg: UrbanDrivingEnv) -> dict[str, UrbanDrivingEnv]:
+        """NoCrash-style: the same seeded routes at every traffic level."""
+        return {level: replace(env_cfg, traffic=level) for level in TRAFFIC_LEVELS}
+
+    def for_policy(self, env_cfg: UrbanDrivingEnv, policy_config) -> UrbanDrivingEnv:
+        return replace(env_cfg, **observation_layout(policy_config))
+
+    def episode_metrics(self, env, n_episodes: int) -> dict:
+        routes = [r for sub in getattr(env, "envs", []) for r in getattr(sub.unwrapped, "route_log", [])]
+        if len(routes) != n_episodes:
+            raise RuntimeError(f"{len(routes)} route logs for {n_episodes} evaluated episodes.")
+        return route_summary(routes)
+
+
+register_task(UrbanDrivingTask())
