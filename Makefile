@@ -36,15 +36,15 @@ test-fast: install
 
 # Generated pages and tables are what their result files give (README, docs, verdicts, experts table).
 docs-check: venv
-	$(BIN)/python eval/update_readme.py --check
-	$(BIN)/python eval/experts_table.py --check
-	$(BIN)/python -m lerobot_primenet.bench.verdict --all --check
+	$(BIN)/python eval/update_readme.py --check=true
+	$(BIN)/python eval/experts_table.py --check=true
+	$(BIN)/python -m lerobot_primenet.bench.verdict --all=true --check=true
 
 # The small benchmark (Hopper positions-only, 3 methods x 2 seeds) into a folder of its own, so that it
 # really trains on a fresh clone (the committed results under eval/results/ would be skipped as done);
 # resumable: a second `make demo` only prints the table.
 demo: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_small.json --out outputs/demo_bench_small
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_small.json --out=outputs/demo_bench_small
 
 # The same idea through LeRobot's own CLI (lerobot-train / lerobot-eval), a few hundred steps.
 demo-cli: install
@@ -52,34 +52,34 @@ demo-cli: install
 
 # Benchmarks (need the shipped experts): sweeps of task x method x seed, results under eval/results/.
 bench-small: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_small.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_small.json
 
 bench: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_full.json
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving.json
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_small.json
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_stock.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_full.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_driving.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_driving_small.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_driving_stock.json
 
 bench-driving-small: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_small.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_driving_small.json
 
 # Stock LeRobot ACT / Diffusion / VQ-BeT (ResNet-18 backbones) on the small driving benchmark's data and
 # budget; its table borrows bench-driving-small's BC and PrimeNet rows.
 bench-driving-stock: install bench-driving-small
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_driving_stock.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_driving_stock.json
 
 bench-mujoco: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_mujoco.json
 
 # Stock LeRobot ACT / Diffusion on the same benchmarks; its table borrows bench-mujoco's BC and PrimeNet rows.
 bench-mujoco-stock: install bench-mujoco
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/bench_mujoco_stock.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/bench_mujoco_stock.json
 
 ablations: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/ablations.json
 
 ablations-mujoco: install
-	$(BIN)/python -m lerobot_primenet.bench.sweep configs/ablations_mujoco.json
+	$(BIN)/python -m lerobot_primenet.bench.sweep --config=configs/ablations_mujoco.json
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,39 +1,44 @@
 """What rendering costs in `lerobot-eval` on the mujoco_pomdp env type.
 
-    python eval/bench_eval_render.py --task Hopper-v5 --episodes 10
+    python eval/bench_eval_render.py --task=Hopper-v5 --episodes=10
 
 Trains a small PrimeNet checkpoint with `lerobot-train` on recorded data (a random demonstrator:
 this measures the evaluation machinery, not the policy), then times `lerobot-eval` for the same
-episodes with every frame rendered, every 25th frame rendered, and no rendering. ``--episode-length``
-fixes the episode length for tasks that terminate (Hopper falls), so the step counts are comparable.
+episodes with every frame rendered, every 25th frame rendered, and no rendering (``--render_every``).
 Writes ``eval_render_<task>.md/.json`` to ``--out`` (default ``eval/results``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import draccus
 
 from lerobot_primenet.common.provenance import provenance
 
 BIN = Path(sys.executable).parent
 
 
+@dataclass
+class RenderArgs:
+    """Wall time of `lerobot-eval` on mujoco_pomdp with every frame, every n-th frame or no frame rendered."""
+
+    task: str = "Hopper-v5"  # MuJoCo task of the recorded data, the checkpoint and the evaluation
+    episodes: int = 10  # lerobot-eval episodes per rendering setting
+    batch_size: int = 10  # lerobot-eval --eval.batch_size
+    # the --env.render_every settings timed, in order (1: every frame, 0: no rendering)
+    render_every: list[int] = field(default_factory=lambda: [1, 25, 0])
+    out: str = "eval/results"  # folder of eval_render_<task>.md/.json
+
+
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="Hopper-v5")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--batch-size", type=int, default=10, help="lerobot-eval --eval.batch_size")
-    parser.add_argument("--render-every", type=int, nargs="+", default=[1, 25, 0])
-    parser.add_argument("--out", type=Path, default=Path("eval/results"))
-    args = parser.parse_args(argv)
+    args = draccus.parse(RenderArgs, args=argv)
 
     from lerobot_primenet.datasets import record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
@@ -104,10 +109,11 @@ def main(argv: list[str] | None = None) -> None:
         name = label.get(r["render_every"], f"every {r['render_every']}th frame")
         lines.append(f"| {name} | {r['wall_s']} | {r['eval_s']} | {r['avg_sum_reward']:.1f} |")
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
-    args.out.mkdir(parents=True, exist_ok=True)
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
     stem = f"eval_render_{args.task.split('-')[0].lower()}"
-    (args.out / f"{stem}.md").write_text(table)
-    (args.out / f"{stem}.json").write_text(json.dumps({**meta, "rows": rows}, indent=2))
+    (out_dir / f"{stem}.md").write_text(table)
+    (out_dir / f"{stem}.json").write_text(json.dumps({**meta, "rows": rows}, indent=2))
     print(table)
 
 

@@ -1,27 +1,45 @@
 """Samples/s of the fast training path vs `lerobot-train`, same policy, data and flags, one run.
 
-    python eval/bench_fast_path.py [--policy primenet] [--batch-size 64] [--num-workers 2]
+    python eval/bench_fast_path.py [--policy=primenet] [--batch_size=64] [--num_workers=2]
 
 Each trainer runs twice, for ``--short`` and a long number of steps (``--long`` for lerobot-train,
-``--fast-long`` for the fast path, which needs many more to rise above start-up noise); the difference of
+``--fast_long`` for the fast path, which needs many more to rise above start-up noise); the difference of
 the wall times cancels start-up (imports, dataset loading): samples/s = (long - short) * batch / (t_long - t_short).
 Writes ``fast_path_speed.md/.json`` to ``--out`` (default ``eval/results``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
+
+import draccus
 
 from lerobot_primenet.common.provenance import provenance
 
 BIN = Path(sys.executable).parent
+
+
+@dataclass
+class FastPathArgs:
+    """Training samples/s of the fast path (lerobot_primenet.fast_train) vs `lerobot-train`, same flags."""
+
+    policy: str = "primenet"  # --policy.type of both trainers
+    batch_size: int = 64  # samples per optimisation step
+    num_workers: int = 2  # lerobot-train data loader workers
+    short: int = 50  # short run of both trainers (its wall time is subtracted)
+    long: int = 300  # long run of lerobot-train
+    fast_long: int = 5000  # long run of the fast path (it is much faster)
+    frames: int = 5000  # recorded Hopper frames both train on
+    # OMP_NUM_THREADS for both trainers (the sweep trains with 1); default: torch's own choice
+    torch_threads: int | None = None
+    out: str = "eval/results"  # folder of fast_path_speed.md/.json
 
 
 def timed(cmd: list[str], env: dict) -> float:
@@ -31,26 +49,7 @@ def timed(cmd: list[str], env: dict) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--policy", default="primenet")
-    parser.add_argument("--batch-size", type=int, default=64)
-    parser.add_argument("--num-workers", type=int, default=2, help="lerobot-train data loader workers")
-    parser.add_argument("--short", type=int, default=50)
-    parser.add_argument("--long", type=int, default=300, help="long run of lerobot-train")
-    parser.add_argument(
-        "--fast-long", type=int, default=5000, help="long run of the fast path (it is much faster)"
-    )
-    parser.add_argument("--frames", type=int, default=5000)
-    parser.add_argument(
-        "--torch-threads",
-        type=int,
-        default=None,
-        help="OMP_NUM_THREADS for both trainers (the sweep trains with 1); default: torch's own choice",
-    )
-    parser.add_argument("--out", type=Path, default=Path("eval/results"))
-    args = parser.parse_args(argv)
+    args = draccus.parse(FastPathArgs, args=argv)
 
     from lerobot_primenet.datasets import record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
@@ -116,9 +115,10 @@ def main(argv: list[str] | None = None) -> None:
         )
         + "\n"
     )
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "fast_path_speed.md").write_text(table)
-    (args.out / "fast_path_speed.json").write_text(
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "fast_path_speed.md").write_text(table)
+    (out / "fast_path_speed.json").write_text(
         json.dumps(
             {
                 "command": command,

@@ -1,10 +1,10 @@
 """Training speed of each policy type relative to vanilla BC, measured in one run.
 
-    python eval/bench_train_speed.py [--methods primenet bc] [--steps 300] [--batch-size 64]
-    python eval/bench_train_speed.py --env urban_driving --steps 60   # image models, 7-frame history
+    python eval/bench_train_speed.py [--methods='[primenet, bc]'] [--steps=300] [--batch_size=64]
+    python eval/bench_train_speed.py --env=urban_driving --steps=60   # image models, 7-frame history
 
 Every method is built by LeRobot's own factories (``make_policy`` / ``make_pre_post_processors``) on the
-same recorded dataset (Hopper, or driving frames with ``--env urban_driving``), and trained with its Adam preset on the same pre-collated, preprocessed
+same recorded dataset (Hopper, or driving frames with ``--env=urban_driving``), and trained with its Adam preset on the same pre-collated, preprocessed
 batches, so the numbers compare the methods' optimisation steps (forward + backward + Adam), not data
 loading. Methods are timed in interleaved rounds so that background load hits all of them alike.
 Writes ``train_speed.md`` / ``train_speed.json`` (``train_speed_driving.*`` for driving) to ``--out``
@@ -13,17 +13,36 @@ Writes ``train_speed.md`` / ``train_speed.json`` (``train_speed_driving.*`` for 
 
 from __future__ import annotations
 
-import argparse
 import json
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import draccus
 import torch
 from torch.utils.data import default_collate
 
 from lerobot_primenet.common.provenance import provenance
 from lerobot_primenet.policies import METHODS
+
+ENVS = ("mujoco_pomdp", "urban_driving")
+
+
+@dataclass
+class TrainSpeedArgs:
+    """Optimisation steps/s of each policy type, relative to the first, on the same preprocessed batches."""
+
+    # policy types; the first is the reference (default: bc, then every other registered method)
+    methods: list[str] | None = None
+    steps: int = 300  # timed steps per method
+    rounds: int = 5  # interleaved timing rounds
+    batch_size: int = 64  # samples per optimisation step
+    task: str = "Hopper-v5"  # MuJoCo task whose recorded data the methods train on (mujoco_pomdp only)
+    env: str = "mujoco_pomdp"  # mujoco_pomdp or urban_driving (image models on driving frames)
+    n_obs_steps: int | None = None  # history length (default: the policy's own; driving: 7)
+    threads: int = 1  # torch threads
+    out: str = "eval/results"  # folder of train_speed.md/.json (train_speed_driving.* for driving)
 
 
 def build(policy_type: str, dataset, overrides: dict):
@@ -37,24 +56,9 @@ def build(policy_type: str, dataset, overrides: dict):
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "--methods",
-        nargs="+",
-        default=None,
-        help="policy types; the first is the reference (default: bc, then every other registered method)",
-    )
-    parser.add_argument("--steps", type=int, default=300, help="timed steps per method")
-    parser.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
-    parser.add_argument("--batch-size", type=int, default=64)
-    parser.add_argument("--task", default="Hopper-v5")
-    parser.add_argument("--env", default="mujoco_pomdp", choices=["mujoco_pomdp", "urban_driving"])
-    parser.add_argument("--n-obs-steps", type=int, default=None, help="history length (driving: 7)")
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--out", type=Path, default=Path("eval/results"))
-    args = parser.parse_args(argv)
+    args = draccus.parse(TrainSpeedArgs, args=argv)
+    if args.env not in ENVS:
+        raise ValueError(f"--env={args.env!r} is not one of {', '.join(ENVS)}")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
@@ -145,10 +149,11 @@ def main(argv: list[str] | None = None) -> dict:
     for m, r in results.items():
         lines.append(f"| {m} | {r['steps_per_s']:.0f} | {r['relative_to_' + base]:.2f} | {r['parameters']} |")
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
-    args.out.mkdir(parents=True, exist_ok=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     stem = "train_speed_driving" if args.env == "urban_driving" else "train_speed"
-    (args.out / f"{stem}.md").write_text(table)
-    (args.out / f"{stem}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
+    (out / f"{stem}.md").write_text(table)
+    (out / f"{stem}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
     print(table)
     return results
 

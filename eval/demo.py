@@ -1,7 +1,7 @@
 """The README's demo: record demonstrations, train PrimeNet and two baselines with `lerobot-train`,
 evaluate each with `lerobot-eval`, print a results table. Everything offline, on data this script makes.
 
-    python eval/demo.py [--task HalfCheetah-v5] [--pomdp positions_only] [--steps 300]
+    python eval/demo.py [--task=HalfCheetah-v5] [--pomdp=positions_only] [--steps=300]
 
 The demonstrator is the task's shipped expert when there is one (the default task is the first of
 Hopper, HalfCheetah, Ant with a shipped expert), otherwise a uniform-random policy -- then the numbers
@@ -12,12 +12,14 @@ sweeps (`make bench-small`, `make bench`) are the comparison.
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import draccus
 
 BIN = Path(sys.executable).parent
 METHODS = [
@@ -25,6 +27,22 @@ METHODS = [
     ("vanilla BC (history)", ["--policy.type=bc"]),
     ("key-input-only BC", ["--policy.type=bc", "--policy.observation_input=key"]),
 ]
+POMDPS = ("noisy_velocity", "positions_only", "full")
+
+
+@dataclass
+class DemoArgs:
+    """Record demonstrations, train PrimeNet and two baselines with lerobot-train, evaluate each."""
+
+    # MuJoCo task; default: the first of Hopper, HalfCheetah, Ant with a shipped expert
+    task: str | None = None
+    pomdp: str = "positions_only"  # observation setting: noisy_velocity, positions_only or full
+    frames: int = 5000  # demonstration transitions to record
+    steps: int = 300  # lerobot-train optimisation steps per method
+    episodes: int = 4  # lerobot-eval episodes per method
+    seed: int = 0  # seed of the recording, the training and the evaluation
+    # folder of the dataset, the checkpoints and the logs; default: outputs/demo/<date-time>
+    out: str = field(default_factory=lambda: str(Path("outputs/demo") / time.strftime("%Y%m%d-%H%M%S")))
 
 
 def run(cmd: list[str], log: Path) -> float:
@@ -45,20 +63,11 @@ def default_task() -> str:
     return next((t for t in ("Hopper-v5", "HalfCheetah-v5", "Ant-v5") if t in shipped), "Hopper-v5")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default=None, help="default: the first task with a shipped expert")
-    parser.add_argument(
-        "--pomdp", default="positions_only", choices=["noisy_velocity", "positions_only", "full"]
-    )
-    parser.add_argument("--frames", type=int, default=5000, help="demonstration transitions to record")
-    parser.add_argument("--steps", type=int, default=300, help="lerobot-train optimisation steps per method")
-    parser.add_argument("--episodes", type=int, default=4, help="lerobot-eval episodes per method")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("outputs/demo") / time.strftime("%Y%m%d-%H%M%S"))
-    args = parser.parse_args()
+def main(argv: list[str] | None = None) -> None:
+    args = draccus.parse(DemoArgs, args=argv)
+    if args.pomdp not in POMDPS:
+        raise ValueError(f"--pomdp={args.pomdp!r} is not one of {', '.join(POMDPS)}")
+    out = Path(args.out)
 
     from lerobot_primenet.datasets import expert_actor, record_dataset
     from lerobot_primenet.envs import MujocoPOMDPEnv
@@ -68,7 +77,7 @@ def main() -> None:
     expert = Expert.shipped(task) if task in list_shipped() else None
     demonstrator = f"shipped {expert.card['algo']} expert" if expert else "random policy"
     env_cfg = MujocoPOMDPEnv(task=task, pomdp=args.pomdp)
-    dataset_root = args.out / "dataset"
+    dataset_root = out / "dataset"
     repo_id = f"local/{task.lower()}_{args.pomdp}"
     start = time.time()
     record_dataset(
@@ -91,7 +100,7 @@ def main() -> None:
     ]
     rows = []
     for index, (name, policy_args) in enumerate(METHODS):
-        run_dir = args.out / f"method{index}"
+        run_dir = out / f"method{index}"
         run_dir.mkdir(parents=True)
         train_s = run(
             [
@@ -137,7 +146,7 @@ def main() -> None:
     print("| method | avg return | success % | train wall s | eval wall s |\n|---|---|---|---|---|")
     for name, avg_return, success, train_s, eval_s in rows:
         print(f"| {name} | {avg_return:.1f} | {success:.0f} | {train_s:.0f} | {eval_s:.0f} |")
-    print(f"\noutputs: {args.out}")
+    print(f"\noutputs: {out}")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@ storage for loading 7-frame histories, and how strongly the previous action pred
 (the copycat shortcut's signal).
 
     python eval/driving_dataset.py                    # the default 100k frames (mixed traffic, DART)
-    python eval/driving_dataset.py --frames 5000      # quicker
+    python eval/driving_dataset.py --frames=5000      # quicker
 
 Writes eval/results/driving_dataset/{table.md,results.json}; the datasets go under
 eval/results/driving_dataset/datasets/ (git-ignored).
@@ -11,11 +11,12 @@ eval/results/driving_dataset/datasets/ (git-ignored).
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import draccus
 import numpy as np
 import torch
 
@@ -27,6 +28,16 @@ from lerobot_primenet.experts.driving import DrivingExpert
 
 ROOT = Path(__file__).resolve().parents[1]
 KEY = "observation.images.top"
+
+
+@dataclass
+class DrivingDatasetArgs:
+    """Recording time and size of the default driving dataset, image vs video storage, copycat signal."""
+
+    frames: int = 100_000  # frames of the default dataset (mixed traffic, DART)
+    storage_frames: int = 3000  # size of the image-vs-video pair
+    load_samples: int = 300  # random 7-frame windows loaded to time each storage
+    out: str = str(ROOT / "eval/results/driving_dataset")  # table.md, results.json and datasets/
 
 
 def record(root: Path, frames: int, video: bool) -> tuple[float, int]:
@@ -82,16 +93,10 @@ def previous_action_r2(root: Path) -> list[float]:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--frames", type=int, default=100_000)
-    parser.add_argument("--storage-frames", type=int, default=3000, help="size of the image-vs-video pair")
-    parser.add_argument("--load-samples", type=int, default=300)
-    parser.add_argument("--out", type=Path, default=ROOT / "eval/results/driving_dataset")
-    args = parser.parse_args(argv)
+    args = draccus.parse(DrivingDatasetArgs, args=argv)
     prov = provenance("python eval/driving_dataset.py", argv)  # the commit the run starts from
-    work = args.out / "datasets"
+    out = Path(args.out)
+    work = out / "datasets"
     storage = {}
     for video in (False, True):
         name = "video" if video else "image"
@@ -142,7 +147,7 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"Command: `{result['command']}`, commit {result['commit']}, {result['date']}.",
     ]
-    write_result(args.out, result, lines)
+    write_result(out, result, lines)
     return result
 
 

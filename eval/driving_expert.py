@@ -2,7 +2,7 @@
 routes, with and without DART noise, and env steps/s with the observation frame rendered.
 
     python eval/driving_expert.py                     # 100 routes per level and noise setting
-    python eval/driving_expert.py --episodes 10       # quicker
+    python eval/driving_expert.py --episodes=10       # quicker
 
 Writes eval/results/driving_expert/{table.md,results.json}. Routes use seeds 10_000 + i (the
 recorder uses seeds from 0), so these are held-out routes.
@@ -10,11 +10,12 @@ recorder uses seeds from 0), so these are held-out routes.
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections import Counter
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import draccus
 import numpy as np
 from tqdm import tqdm
 
@@ -25,6 +26,18 @@ from lerobot_primenet.envs.urban_driving import TRAFFIC_LEVELS, make_urban_drivi
 from lerobot_primenet.experts.driving import DrivingExpert
 
 ROOT = Path(__file__).resolve().parents[1]
+LIGHT_MODES = ("approach", "fixed_cycle")
+
+
+@dataclass
+class DrivingExpertArgs:
+    """Success of the privileged driving expert per traffic level, with and without DART noise."""
+
+    episodes: int = 100  # held-out routes per traffic level and noise setting
+    light_mode: str = "approach"  # traffic lights: approach or fixed_cycle
+    noise_std: float = DEFAULT_NOISE["std"]  # std of the DART noise bursts (noisy rows)
+    noise_fraction: float = DEFAULT_NOISE["fraction"]  # fraction of steps in a DART burst (noisy rows)
+    out: str = str(ROOT / "eval/results/driving_expert")  # folder of table.md and results.json
 
 
 def run_level(traffic: str, light_mode: str, episodes: int, noise: DARTNoise | None, seed: int) -> dict:
@@ -63,15 +76,10 @@ def run_level(traffic: str, light_mode: str, episodes: int, noise: DARTNoise | N
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--light-mode", default="approach", choices=["approach", "fixed_cycle"])
-    parser.add_argument("--noise-std", type=float, default=DEFAULT_NOISE["std"])
-    parser.add_argument("--noise-fraction", type=float, default=DEFAULT_NOISE["fraction"])
-    parser.add_argument("--out", type=Path, default=ROOT / "eval/results/driving_expert")
-    args = parser.parse_args(argv)
+    args = draccus.parse(DrivingExpertArgs, args=argv)
+    if args.light_mode not in LIGHT_MODES:
+        raise ValueError(f"--light_mode={args.light_mode!r} is not one of {', '.join(LIGHT_MODES)}")
+    out = Path(args.out)
     prov = provenance("python eval/driving_expert.py", argv)  # the commit the run starts from
     rows = {}
     for traffic in TRAFFIC_LEVELS:
@@ -104,10 +112,10 @@ def main(argv: list[str] | None = None) -> dict:
     result = {
         "rows": rows,
         "light_mode": args.light_mode,
-        "noise": vars(args) | {"out": str(args.out)},
+        "noise": asdict(args) | {"out": str(out)},
         **prov,
     }
-    write_result(args.out, result, lines)
+    write_result(out, result, lines)
     return result
 
 

@@ -1,19 +1,29 @@
 """Render eval/results/experts/table.md from the cards of the shipped experts (never typed by hand).
 
-python eval/experts_table.py           # write the table
-python eval/experts_table.py --check   # fail if the committed table is stale
+python eval/experts_table.py                # write the table
+python eval/experts_table.py --check=true   # fail if the committed table is stale
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+
+import draccus
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = ROOT / "eval/results/experts/table.md"
 # The bars of the paper-protocol benchmark (docs/paper_protocol.md): 20 held-out episodes.
 BARS = {"Hopper-v5": 2500, "HalfCheetah-v5": 1800, "Ant-v5": 4500}
+
+
+@dataclass
+class ExpertsTableArgs:
+    """Render eval/results/experts/table.md from the cards of the shipped experts."""
+
+    check: bool = False  # write nothing; exit 1 when the committed table is stale
 
 
 def render() -> str:
@@ -42,9 +52,9 @@ def render() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    args = draccus.parse(ExpertsTableArgs, args=argv)
     table = render()
-    if "--check" in argv:
+    if args.check:
         if not TABLE.exists() or TABLE.read_text() != table:
             print(f"{TABLE} is stale: run python eval/experts_table.py")
             return 1

@@ -26,6 +26,13 @@ cd "$src"
 if [ -n "${CPUS:-}" ]; then
   python="taskset -c $CPUS $python"
 fi
-$python -m lerobot_primenet.bench.sweep "$config" --out "$out" --print-commands \
-  | awk -v re="$filter" '{ if (($(NF-2) " " $(NF-1) " " $NF) ~ re) print }' \
+# commits before the sweep's draccus command line took a positional config and --print-commands
+if grep -q "class SweepArgs" lerobot_primenet/bench/sweep.py; then
+  list=(--config="$config" --out="$out" --print_commands=true)
+else
+  list=("$config" --out "$out" --print-commands)
+fi
+# a run's last three words are its benchmark, method and seed (bare, or as --benchmark= --method= --seed=)
+$python -m lerobot_primenet.bench.sweep "${list[@]}" \
+  | awk -v re="$filter" '{ run = $(NF-2) " " $(NF-1) " " $NF; gsub(/--(benchmark|method|seed)=/, "", run); if (run ~ re) print }' \
   | xargs -P "$jobs" -I{} sh -c '{} > /dev/null 2>&1 || echo "failed: {}"'

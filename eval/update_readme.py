@@ -20,17 +20,21 @@ Two kinds of output:
   (docs/results/<sweep>.intro.md: a ``# title`` line and one paragraph), the settings it ran with, its
   table.md, its plots, its verdict.md and links to the diagnostics of its runs.
 
-``python eval/update_readme.py`` rewrites everything; ``--check`` exits 1 when any page is out of date (the
+``python eval/update_readme.py`` rewrites everything; ``--check=true`` exits 1 when any page is out of date (the
 tests run it).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+
+import draccus
+
+from lerobot_primenet.bench.verdict import is_sweep as sweep_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "eval" / "results"
@@ -50,6 +54,13 @@ PAPER_SWEEP = "paper_mujoco"
 REFERENCE, BASELINE = "primenet", "vanilla_bc"
 
 
+@dataclass
+class UpdateReadmeArgs:
+    """Regenerate README.md and docs/ from the committed result files under eval/results/."""
+
+    check: bool = False  # only report whether the pages are up to date (exit 1 when one is not)
+
+
 # ---------------------------------------------------------------------------------------------- reading
 
 
@@ -59,7 +70,7 @@ def load_results(folder: Path) -> dict | None:
 
 
 def is_sweep(data: dict | None) -> bool:
-    return isinstance(data, dict) and isinstance(data.get("config"), dict) and "methods" in data["config"]
+    return isinstance(data, dict) and isinstance(data.get("config"), dict) and sweep_results(data)
 
 
 def sweeps(results: Path) -> list[str]:
@@ -368,11 +379,7 @@ def stale_generated(root: Path, owned: dict[Path, str]) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--check", action="store_true", help="only report whether the pages are up to date")
-    args = parser.parse_args(argv)
+    args = draccus.parse(UpdateReadmeArgs, args=argv)
     owned = expected(ROOT)
     out_of_date = [p for p, text in owned.items() if not p.exists() or p.read_text() != text]
     leftovers = stale_generated(ROOT, owned)

@@ -1,7 +1,11 @@
 """DAgger (Ross, Gordon & Bagnell, AISTATS 2011): the online "upper bound" of the paper's table 2.
 
-    python -m lerobot_primenet.dagger --dataset-root data/hopper --task Hopper-v5 --output-dir outputs/dagger
-    python -m lerobot_primenet.dagger --env urban_driving --dataset-root data/driving --output-dir outputs/dagger_driving
+    primenet-dagger --dataset_root=data/hopper --output_dir=outputs/dagger \
+        --env.type=mujoco_pomdp --env.task=Hopper-v5 --env.pomdp=noisy_velocity
+    primenet-dagger --dataset_root=data/driving --output_dir=outputs/dagger_driving \
+        --env.type=urban_driving --env.traffic=mixed
+
+(``python -m lerobot_primenet.dagger`` is the same command; ``--config_path`` reads the fields from a file.)
 
 Rounds of: train the learner on the aggregated dataset; roll it out in the env; label every visited
 state with the privileged expert (which sees the true state, ``info["true_observation"]``: the shipped
@@ -15,16 +19,16 @@ Choices the paper leaves open: the learner is any plugin policy type (default ``
 architecture every method shares); it is warm-started from the previous round rather than retrained
 from scratch; the learner's own action is executed (beta = 0 after the expert-only initial dataset);
 normalisation statistics stay those of the initial demonstrations; driving rollouts draw their traffic
-level per route (``--traffic mixed``, as the demonstrations did). The learner acts through the same
+level per route (``--env.traffic=mixed``, as the demonstrations did). The learner acts through the same
 observation pipeline as ``lerobot-eval`` (``preprocess_observation``, the env processor, the policy's
-processors). The aggregated dataset is a LeRobotDataset v3 copy under ``--output-dir`` (the input
+processors). The aggregated dataset is a LeRobotDataset v3 copy under ``--output_dir`` (the input
 dataset is never modified), so ``lerobot-train`` can train on it too. The final policy is saved with
-its processors under ``<output-dir>/pretrained_model`` for ``lerobot-eval --policy.path``.
+its processors under ``<output_dir>/pretrained_model`` for ``lerobot-eval --policy.path``.
 
 Training budget and protocol: the offline methods train ``epochs * ceil(frames / batch_size)`` steps.
-With ``--epochs-per-pass E`` each of DAgger's ``rounds + 1`` passes trains ``E * ceil(frames /
+With ``--epochs_per_pass=E`` each of DAgger's ``rounds + 1`` passes trains ``E * ceil(frames /
 batch_size)`` steps on the aggregate it sees (``E = epochs / (rounds + 1)`` makes DAgger's epochs add up
-to the offline methods'); with ``E = 0`` each pass trains ``--steps-per-round`` steps. Every pass trains
+to the offline methods'); with ``E = 0`` each pass trains ``--steps_per_round`` steps. Every pass trains
 as :mod:`lerobot_primenet.fast_train` does (the policy's optimizer and scheduler presets, the preset's
 gradient clipping, epoch-wise batches: :func:`lerobot_primenet.training.train_policy`), from the
 previous pass's weights with a fresh optimizer and scheduler, so a decaying learning rate restarts at
@@ -33,7 +37,7 @@ every pass. ``dagger_log.json`` records each pass's frames and steps (``passes``
 Rollout seeds: episode ``e`` (counted over all rounds) of run seed ``s`` resets with
 :func:`rollout_seed` ``= 10_000_000 + 100_000 * s + e``, so expert labels never come from an evaluation
 episode's initial state or noise stream. Evaluation resets with ``100_000 + 1000 * s + i``
-(``bench.sweep.run_one``; LeRobot's ``eval_policy`` seeds ``start_seed + i``) and recordings with
+(``bench.run.run_one``; LeRobot's ``eval_policy`` seeds ``start_seed + i``) and recordings with
 ``0..N``: both stay below 10,000,000 for run seeds below 9,900 and up to 1000 evaluation episodes. A
 run has at most one episode per expert query (``query_budget <= 100_000``), so it stays inside its own
 block of 100,000 seeds.
@@ -44,23 +48,21 @@ from __future__ import annotations
 import json
 import shutil
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import draccus
 import numpy as np
 import torch
 from lerobot.datasets import LeRobotDataset
-from lerobot.envs import make_env_pre_post_processors
+from lerobot.envs import EnvConfig, make_env_pre_post_processors
 from lerobot.envs.utils import preprocess_observation
 from lerobot.utils.constants import ACTION
 
-from .common.cli import parse_dataclass
 from .datasets.recording import RECORDING_INFO, appending_to, checked_frame
-from .envs import MujocoPOMDPEnv, UrbanDrivingEnv
+from .envs import MujocoPOMDPEnv
 from .tasks import RecordingEnv, get_task
 from .training import open_training_dataset, steps_for_epochs, train_policy
-
-ENV_TYPES = ("mujoco_pomdp", "urban_driving")
 
 # Learner rollout seeds: ROLLOUT_SEED_BASE + ROLLOUT_SEED_STRIDE * run seed + episode index. The base lies
 # above every evaluation seed (100_000 + 1000 * seed + i) and recording seed (0..N) the benchmarks use.
@@ -86,16 +88,12 @@ class DAggerArgs:
     dataset_root: str = ""  # initial expert demonstrations (LeRobotDataset v3, recorded in the POMDP env)
     repo_id: str = "local/demonstrations"  # repo id of that dataset
     output_dir: str = ""  # new folder: aggregated dataset, final checkpoint, log
-    env: str = "mujoco_pomdp"  # or "urban_driving"
-    task: str = "Hopper-v5"  # mujoco_pomdp only
-    pomdp: str = "noisy_velocity"  # mujoco_pomdp only
-    velocity_noise_std: float = 0.2  # mujoco_pomdp only
-    # more mujoco_pomdp env-config fields, as the demonstrations were recorded: {"contact_forces": true}
-    env_options: dict = field(default_factory=dict)
-    traffic: str = "mixed"  # urban_driving only: traffic level of the learner's routes
-    episode_length: int | None = None  # None = the env's time limit
-    # MuJoCo: "shipped" (the task's SAC expert), "shipped:<name>" (a shipped expert by name, e.g.
-    # shipped:Hopper-v5-ppo) or the path stem of an exported expert; driving: "shipped" = the rule-based driver
+    # the env the learner is rolled out in, as the demonstrations were recorded (--env.type=mujoco_pomdp
+    # --env.task=Hopper-v5 ..., or --env.type=urban_driving --env.traffic=mixed)
+    env: EnvConfig = field(default_factory=lambda: MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity"))
+    # the privileged expert that labels visited states: "shipped" (the env type's: MuJoCo the task's
+    # expert, driving the rule-based driver), "shipped:<name>" (a shipped expert by name, e.g.
+    # shipped:Hopper-v5-ppo) or the path stem of an exported expert
     expert: str = "shipped"
     policy_type: str = "bc"  # the learner
     policy_overrides: dict = field(default_factory=dict)  # e.g. {"n_obs_steps": 2}
@@ -119,6 +117,8 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     """Run DAgger; ``expert`` overrides ``args.expert`` (any callable true state -> action)."""
     from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
 
+    if not args.dataset_root or not args.output_dir:
+        raise ValueError("--dataset_root (the demonstrations) and --output_dir (a new folder) are required.")
     out = Path(args.output_dir)
     if out.exists():
         raise FileExistsError(f"{out} already exists; DAgger writes a new folder (nothing was overwritten).")
@@ -128,7 +128,7 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
         raise ValueError(f"query_budget must be <= {ROLLOUT_SEED_STRIDE} (one rollout seed block per run).")
     if args.epochs_per_pass < 0 or (args.epochs_per_pass == 0 and args.steps_per_round < 0):
         raise ValueError("Need epochs_per_pass >= 0, and steps_per_round >= 0 when epochs_per_pass is 0.")
-    env_cfg = env_config(args)
+    env_cfg = args.env
     if expert is None:
         expert = get_task(env_cfg).expert(env_cfg, args.expert)
     torch.manual_seed(args.seed)
@@ -146,7 +146,7 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
         postprocessor,
     )
     rec = get_task(env_cfg).recording(env_cfg)
-    log = {"args": asdict(args), "initial_frames": initial_frames, "rounds": [], "passes": []}
+    log = {"args": draccus.encode(args), "initial_frames": initial_frames, "rounds": [], "passes": []}
     episode = 0
     per_round = [
         args.query_budget // args.rounds + (r < args.query_budget % args.rounds) for r in range(args.rounds)
@@ -192,22 +192,6 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     return log
 
 
-def env_config(args: DAggerArgs) -> MujocoPOMDPEnv | UrbanDrivingEnv:
-    """The env the learner is rolled out in; it must be the one the demonstrations were recorded in."""
-    length = {} if args.episode_length is None else {"episode_length": args.episode_length}
-    if args.env == "mujoco_pomdp":
-        return MujocoPOMDPEnv(
-            task=args.task,
-            pomdp=args.pomdp,
-            velocity_noise_std=args.velocity_noise_std,
-            **length,
-            **args.env_options,
-        )
-    if args.env == "urban_driving":
-        return UrbanDrivingEnv(traffic=args.traffic, **length)  # it rejects an unknown traffic level
-    raise ValueError(f"Unknown env {args.env!r}; choose one of {list(ENV_TYPES)}.")
-
-
 @torch.no_grad()
 def collect(policy, processors, rec: RecordingEnv, expert, writer, budget: int, episode_seed: int):
     """Roll out the learner for ``budget`` steps; label each visited state with the expert.
@@ -245,9 +229,9 @@ def _batched(obs):
     return np.asarray(obs)[None]
 
 
-def parse_args(argv: list[str] | None = None) -> DAggerArgs:
-    return parse_dataclass(DAggerArgs, __doc__, argv, required=("dataset_root", "output_dir"))
+def main(argv: list[str] | None = None) -> None:
+    run_dagger(draccus.parse(DAggerArgs, args=argv))
 
 
 if __name__ == "__main__":
-    run_dagger(parse_args())
+    main()

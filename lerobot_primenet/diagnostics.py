@@ -1,7 +1,7 @@
 """Copycat diagnostics for any LeRobot policy checkpoint on any LeRobot dataset.
 
-    python -m lerobot_primenet.diagnostics --policy-path outputs/run/checkpoints/last/pretrained_model \\
-        --dataset-root data/hopper --repo-id local/hopper [--samples 2000] [--out diagnostics.json]
+    primenet-diagnose --policy_path=outputs/run/checkpoints/last/pretrained_model \\
+        --dataset_root=data/hopper --repo_id=local/hopper [--samples=2000] [--out=diagnostics.json]
 
 Three measurements (PrimeNet paper, appendix F; FCA; PALR):
 
@@ -10,7 +10,7 @@ Three measurements (PrimeNet paper, appendix F; FCA; PALR):
   the policy's own inference path (preprocessor + ``reset`` + ``select_action``, one frame at a time),
   so it works for any policy that keeps its own history (``n_action_steps`` is forced to 1 where the
   config has it, so every call re-plans). Reported: mean |change| per action dimension divided by the
-  dataset's action std (0 = the policy ignores the past). With ``--accel-index`` and ``--speed-key``
+  dataset's action std (0 = the policy ignores the past). With ``--accel_index`` and ``--speed_key``
   (driving) also the paper's metric: the fraction of moving (speed > 0) and accelerating (accel > 0)
   samples whose action turns to stop/brake (accel <= 0) under do(x) (paper: 66% vanilla BC, 28% PrimeNet).
 * **do(zeta)** (PrimeNet with ``zeta_source=output``) -- replace each sample's priming variable by another
@@ -18,16 +18,17 @@ Three measurements (PrimeNet paper, appendix F; FCA; PALR):
 * **previous-action probe** -- ridge regression from the policy's history embedding to a_{t-1}, R^2 on
   held-out samples (what FCA and PALR try to remove), beside the R^2 of a_{t-1} from a_t alone. The
   embedding is the output of ``policy.history_embedding_module()`` for the plugin's policies, or of
-  ``--embedding-module <name>`` (any submodule) for others.
+  ``--embedding_module=<name>`` (any submodule) for others.
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
+import draccus
 import torch
 from lerobot.datasets import LeRobotDataset
 from torch import Tensor
@@ -35,7 +36,7 @@ from torch import Tensor
 from .fast_data import InMemoryWindows
 
 
-def _observation_keys(policy) -> list[str]:
+def observation_keys(policy) -> list[str]:
     features = policy.config.input_features or {}
     return [key for key in features if key.startswith("observation.")]
 
@@ -52,7 +53,7 @@ def sample_windows(dataset: LeRobotDataset, policy, samples: int, seed: int) -> 
     have a full history inside their episode."""
     n_obs = max(1, int(getattr(policy.config, "n_obs_steps", 1) or 1))
     fps = dataset.meta.fps
-    deltas = {key: [i / fps for i in range(1 - n_obs, 1)] for key in _observation_keys(policy)}
+    deltas = {key: [i / fps for i in range(1 - n_obs, 1)] for key in observation_keys(policy)}
     deltas["action"] = [-1 / fps, 0.0]
     windows = _windows(dataset, tuple((key, tuple(values)) for key, values in deltas.items()))
     frame_index = windows.columns["frame_index"].long()
@@ -78,7 +79,7 @@ def do_x(policy, preprocessor, postprocessor, windows: dict, seed: int = 0) -> t
 
     Both passes draw the same random numbers, so a sampling policy (Diffusion's denoising noise) differs
     between them only by the history, not by its noise; the caller's random state is left as it was."""
-    keys = _observation_keys(policy)
+    keys = observation_keys(policy)
     n_obs = windows[keys[0]].shape[1]
     real = [{key: windows[key][:, t] for key in keys} for t in range(n_obs)]
     stationary = [{key: windows[key][:, -1] for key in keys} for _ in range(n_obs)]
@@ -112,7 +113,7 @@ def capture_embedding(policy, preprocessor, module, windows: dict) -> Tensor:
     handle = module.register_forward_hook(
         lambda m, i, o: captured.append(o[0] if isinstance(o, tuple) else o)
     )
-    keys = _observation_keys(policy)
+    keys = observation_keys(policy)
     try:
         policy.reset()
         for t in range(windows[keys[0]].shape[1]):
@@ -201,43 +202,47 @@ def load_checkpoint(path: str | Path):
     return policy, preprocessor, postprocessor
 
 
-def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--policy-path", required=True)
-    parser.add_argument("--dataset-root", required=True, type=Path)
-    parser.add_argument("--repo-id", default="local/dataset")
-    parser.add_argument("--samples", type=int, default=2000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--embedding-module", default=None, help="submodule whose output is the history embedding"
-    )
-    parser.add_argument(
-        "--accel-index", type=int, default=None, help="action dimension of acceleration (driving)"
-    )
-    parser.add_argument("--speed-key", default=None, help="dataset column with the ego speed (driving)")
-    parser.add_argument("--out", type=Path, default=None, help="write the report as JSON here")
-    args = parser.parse_args(argv)
-    policy, preprocessor, postprocessor = load_checkpoint(args.policy_path)
-    dataset = LeRobotDataset(args.repo_id, root=args.dataset_root)
+@dataclass
+class DiagnoseConfig:
+    """Which checkpoint to diagnose on which demonstrations."""
+
+    policy_path: str = ""  # a pretrained_model folder
+    dataset_root: str = ""  # the demonstrations it was trained on (LeRobotDataset v3)
+    repo_id: str = "local/dataset"
+    samples: int = 2000  # history windows drawn from the dataset
+    seed: int = 0
+    embedding_module: str | None = None  # submodule whose output is the history embedding
+    accel_index: int | None = None  # action dimension of acceleration (driving)
+    speed_key: str | None = None  # dataset column with the ego speed (driving)
+    out: str | None = None  # write the report as JSON here
+
+
+def diagnose(cfg: DiagnoseConfig) -> dict:
+    """The report of :func:`run_diagnostics` on ``cfg``'s checkpoint and dataset."""
+    if not cfg.policy_path or not cfg.dataset_root:
+        raise ValueError("--policy_path and --dataset_root are required.")
+    policy, preprocessor, postprocessor = load_checkpoint(cfg.policy_path)
+    dataset = LeRobotDataset(cfg.repo_id, root=cfg.dataset_root)
     report = run_diagnostics(
         policy,
         preprocessor,
         postprocessor,
         dataset,
-        args.samples,
-        args.seed,
-        args.embedding_module,
-        args.accel_index,
-        args.speed_key,
+        cfg.samples,
+        cfg.seed,
+        cfg.embedding_module,
+        cfg.accel_index,
+        cfg.speed_key,
     )
-    report = {"policy_path": str(args.policy_path), "policy_type": policy.config.type, **report}
-    text = json.dumps(report, indent=2)
-    if args.out:
-        args.out.write_text(text)
+    return {"policy_path": str(cfg.policy_path), "policy_type": policy.config.type, **report}
+
+
+def main(argv: list[str] | None = None) -> None:
+    cfg = draccus.parse(DiagnoseConfig, args=argv)
+    text = json.dumps(diagnose(cfg), indent=2)
+    if cfg.out:
+        Path(cfg.out).write_text(text)
     print(text)
-    return report
 
 
 if __name__ == "__main__":

@@ -48,9 +48,9 @@ from lerobot.utils.constants import TRAINING_STATE_DIR
 from lerobot.utils.import_utils import register_third_party_plugins
 from lerobot.utils.random_utils import set_seed
 from safetensors.torch import load_file, save_file
-from tqdm import trange
 
 from .fast_data import EpochSampler, InMemoryWindows
+from .training import optimization_steps
 
 # files fast_train adds to a checkpoint's training_state/: the batch sampler's state, and the wall time so far
 FAST_TRAIN_STATE = "fast_train_state.json"
@@ -88,23 +88,11 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
         rows = [row for row in read_log(log_path) if row["step"] <= done]  # drop steps done after it
         if done >= cfg.steps:
             raise ValueError(f"Nothing to resume: the checkpoint is at step {done} of --steps={cfg.steps}.")
-    policy.train()
-    start, info, step = time.perf_counter(), {}, done
-    progress = trange(
-        done + 1, cfg.steps + 1, desc="fast_train", mininterval=5, initial=done, total=cfg.steps
+    start, info, step, loss = time.perf_counter(), {}, done, None
+    steps = optimization_steps(
+        policy, preprocessor, windows, sampler, optimizer, scheduler, clip, done + 1, cfg.steps, "fast_train"
     )
-    for step in progress:
-        batch = preprocessor(windows.batch(sampler.next_indices()))
-        loss, info = policy.forward(batch)
-        optimizer.zero_grad()
-        loss.backward()
-        if clip:
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), clip)
-        optimizer.step()
-        if scheduler is not None:
-            scheduler.step()
-        # a loss-driven schedule (plateau_decay) may end training before --steps: its rate reached 0
-        last = step == cfg.steps or bool(getattr(scheduler, "finished", False))
+    for step, loss, info, last in steps:
         if step % cfg.log_freq == 0 or last:
             rows.append(
                 {
@@ -115,7 +103,6 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
                 }
             )
             write_log(log_path, rows)
-            progress.set_postfix(loss=f"{loss.item():.4f}")
         if cfg.save_checkpoint and (step % cfg.save_freq == 0 or last):
             checkpoint_dir = get_step_checkpoint_dir(cfg.output_dir, cfg.steps, step)
             save_checkpoint(
@@ -124,8 +111,6 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
             wall_s = earlier_s + time.perf_counter() - process_start
             save_fast_train_state(checkpoint_dir / TRAINING_STATE_DIR, sampler, wall_s)
             update_last_checkpoint(checkpoint_dir)
-        if last:
-            break
     seconds = time.perf_counter() - start
     return {
         "steps": step,
@@ -191,6 +176,11 @@ def main(cfg: TrainPipelineConfig) -> dict:
     return result
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """``primenet-train-fast``: ``lerobot-train``'s flags, with the installed policy plugins registered."""
     register_third_party_plugins()
     main()
+
+
+if __name__ == "__main__":
+    cli()

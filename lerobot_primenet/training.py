@@ -1,10 +1,10 @@
-"""A minimal in-process training loop for commands that train repeatedly (DAgger rounds).
+"""The plugin's one training loop (:func:`optimization_steps`), run by :mod:`lerobot_primenet.fast_train`
+(with checkpoints, logs and resuming) and by :func:`train_policy` for commands that train repeatedly in
+one process (DAgger's passes).
 
-It does what ``lerobot-train`` (and :mod:`lerobot_primenet.fast_train`) does for one policy -- LeRobot's
-factories, the dataset's history windows from the policy's delta indices, the preprocessor, the
-policy's optimizer *and* scheduler presets, the preset's gradient-norm clipping, batches that visit
-every frame once per epoch -- without the checkpoint/logging/eval machinery, so a loop can call it many
-times in one process and train the same way as the offline methods.
+A step does what ``lerobot-train`` does: a batch of the dataset's history windows (the in-memory fast
+path, every frame once per epoch), the preprocessor, the policy's loss, the optimizer step after the
+preset's gradient-norm clipping, the scheduler step.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 from lerobot.datasets import LeRobotDataset
 from lerobot.datasets.factory import resolve_delta_timestamps
-from tqdm import tqdm
+from tqdm import trange
 
 from .fast_data import EpochSampler, InMemoryWindows
 
@@ -30,6 +30,42 @@ def steps_for_epochs(epochs: int, frames: int, batch_size: int) -> int:
     """Gradient steps of ``epochs`` epochs over ``frames`` frames: ``epochs * ceil(frames / batch_size)``,
     the offline methods' budget rule (an epoch's last batch holds the remainder, as in lerobot-train)."""
     return epochs * math.ceil(frames / batch_size)
+
+
+def optimization_steps(
+    policy,
+    preprocessor,
+    windows: InMemoryWindows,
+    sampler: EpochSampler,
+    optimizer,
+    scheduler,
+    clip,
+    first: int,
+    last: int,
+    desc: str = "training",
+):
+    """Steps ``first`` .. ``last`` of a training run; yields ``(step, loss, info, final)`` after each.
+
+    ``clip``: the gradient-norm bound (0 or None = none). ``final`` is true at ``last`` or when a
+    loss-driven schedule (plateau decay) has finished: its rate reached 0, so the run ends early."""
+    policy.train()
+    progress = trange(first, last + 1, desc=desc, mininterval=5, initial=first - 1, total=last)
+    for step in progress:
+        loss, info = policy.forward(preprocessor(windows.batch(sampler.next_indices())))
+        optimizer.zero_grad()
+        loss.backward()
+        if clip:
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), clip)
+        optimizer.step()
+        if scheduler is not None:
+            scheduler.step()
+        final = step == last or bool(getattr(scheduler, "finished", False))
+        if final or step % 1000 == 0:
+            progress.set_postfix(loss=f"{loss.item():.4f}")
+        yield step, loss, info, final
+        if final:
+            break
+    policy.eval()
 
 
 def train_policy(
@@ -57,17 +93,10 @@ def train_policy(
     windows = InMemoryWindows(dataset, dataset.delta_timestamps)
     sampler = EpochSampler(len(windows), batch_size, torch.Generator().manual_seed(seed))
     loss = None
-    policy.train()
-    for _ in tqdm(range(steps), desc="training", leave=False, mininterval=5):
-        loss, _ = policy.forward(preprocessor(windows.batch(sampler.next_indices())))
-        optimizer.zero_grad()
-        loss.backward()
-        if clip:
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), clip)
-        optimizer.step()
-        if scheduler is not None:
-            scheduler.step()
-    policy.eval()
+    for _, step_loss, _, _ in optimization_steps(
+        policy, preprocessor, windows, sampler, optimizer, scheduler, clip, 1, steps
+    ):
+        loss = step_loss
     return {
         "steps": steps,
         "frames": len(windows),

@@ -26,14 +26,13 @@ class CountingExpert:
 def hopper_args(demos, tmp_path, **budget):
     """DAgger on Hopper positions-only demonstrations in ``demos``, into ``tmp_path / "dagger"``."""
     from lerobot_primenet.dagger import DAggerArgs
+    from lerobot_primenet.envs import MujocoPOMDPEnv
 
     return DAggerArgs(
         dataset_root=str(demos),
         repo_id="local/demos",
         output_dir=str(tmp_path / "dagger"),
-        task="Hopper-v5",
-        pomdp="positions_only",
-        episode_length=20,
+        env=MujocoPOMDPEnv(task="Hopper-v5", pomdp="positions_only", episode_length=20),
         batch_size=16,
         **budget,
     )
@@ -99,8 +98,7 @@ def test_dagger_on_driving_writes_recorder_frames_labelled_by_the_rule_expert(tm
         dataset_root=str(tmp_path / "demos"),
         repo_id="local/drive",
         output_dir=str(tmp_path / "dagger"),
-        env="urban_driving",
-        episode_length=8,
+        env=UrbanDrivingEnv(traffic="mixed", episode_length=8),
         policy_overrides={"n_obs_steps": 3},
         rounds=2,
         query_budget=10,
@@ -121,17 +119,33 @@ def test_dagger_on_driving_writes_recorder_frames_labelled_by_the_rule_expert(tm
     assert IMAGE_KEY in policy.config.input_features and policy.config.n_obs_steps == 3
 
 
-def test_dagger_rejects_an_unknown_env_or_traffic_level():
-    from lerobot_primenet.dagger import DAggerArgs, env_config
+def test_dagger_command_line_takes_lerobots_env_flags_and_names_a_bad_one(tmp_path, capsys):
+    import draccus
+    from draccus.utils import ParsingError
 
-    with pytest.raises(ValueError, match="carla"):
-        env_config(DAggerArgs(env="carla"))
-    with pytest.raises(ValueError, match="rush_hour"):
-        env_config(DAggerArgs(env="urban_driving", traffic="rush_hour"))
+    from lerobot_primenet.dagger import DAggerArgs, main
+
+    flags = [f"--dataset_root={tmp_path}", f"--output_dir={tmp_path / 'out'}"]
+    args = draccus.parse(DAggerArgs, args=[*flags, "--env.type=urban_driving", "--env.traffic=mixed"])
+    assert (args.env.type, args.env.traffic) == ("urban_driving", "mixed")
+    args = draccus.parse(
+        DAggerArgs,
+        args=[*flags, "--env.type=mujoco_pomdp", "--env.task=Ant-v5", "--env.contact_forces=false"],
+    )
+    assert (args.env.task, args.env.contact_forces, args.env.pomdp) == ("Ant-v5", False, "noisy_velocity")
+    with pytest.raises(SystemExit):
+        main([*flags, "--env.type=carla"])
+    assert "invalid choice: 'carla'" in capsys.readouterr().err
+    with pytest.raises(ParsingError) as refused:  # the env config rejects an unknown traffic level
+        main([*flags, "--env.type=urban_driving", "--env.traffic=rush_hour"])
+    assert "rush_hour" in repr(refused.value.__cause__ or refused.value)
+    with pytest.raises(ValueError, match="--dataset_root"):
+        main([f"--output_dir={tmp_path / 'out'}"])
+    assert not (tmp_path / "out").exists()
 
 
 def test_rollout_seeds_never_meet_evaluation_or_recording_seeds():
-    """Evaluation resets episode i of run seed s with 100_000 + 1000 * s + i (bench.sweep.run_one, LeRobot's
+    """Evaluation resets episode i of run seed s with 100_000 + 1000 * s + i (bench.run.run_one, LeRobot's
     eval_policy), recordings with 0..N; the MuJoCo POMDP noise stream of a reset seed r is seeded r + 1.
     DAgger's rollouts (at most one episode per query of an 8k budget) meet none of them, for any pair of
     run seeds 0..9 with 100 evaluation episodes each, and two run seeds never share a rollout seed."""

@@ -82,16 +82,11 @@ def test_diagnostics_command_on_a_saved_checkpoint(state_dataset, tmp_path):
     out = tmp_path / "report.json"
     main(
         [
-            "--policy-path",
-            str(artifact),
-            "--dataset-root",
-            str(state_dataset.root),
-            "--repo-id",
-            "test/tiny",
-            "--samples",
-            "30",
-            "--out",
-            str(out),
+            f"--policy_path={artifact}",
+            f"--dataset_root={state_dataset.root}",
+            "--repo_id=test/tiny",
+            "--samples=30",
+            f"--out={out}",
         ]
     )
     report = json.loads(out.read_text())

@@ -62,22 +62,22 @@ def test_expert_training_smoke_resume_and_export(tmp_path):
     common = [
         "--env",
         "Hopper-v5",
-        "--learning-starts",
+        "--learning_starts",
         "50",
-        "--eval-every",
+        "--eval_every",
         "100",
-        "--eval-episodes",
+        "--eval_episodes",
         "1",
-        "--final-eval-episodes",
+        "--final_eval_episodes",
         "2",
-        "--checkpoint-every",
+        "--checkpoint_every",
         "100",
-        "--run-dir",
+        "--run_dir",
         str(tmp_path / "run"),
     ]
-    train(parse_args([*common, "--total-steps", "200"]))
+    train(parse_args([*common, "--total_steps", "200"]))
     assert json.loads((tmp_path / "run/state.json").read_text())["steps"] == 200
-    train(parse_args([*common, "--total-steps", "300"]))  # resumes from the 200-step checkpoint
+    train(parse_args([*common, "--total_steps", "300"]))  # resumes from the 200-step checkpoint
     rows = list(csv.reader(open(tmp_path / "run/learning_curve.csv")))
     assert [int(r[0]) for r in rows] == [100, 200, 300]
     card = json.loads((tmp_path / "run/expert.json").read_text())

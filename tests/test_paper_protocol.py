@@ -8,7 +8,7 @@ import pytest
 import torch
 from primenet_test_utils import build_policy, history_dataset, training_batch
 
-from lerobot_primenet.bench.sweep import run_score
+from lerobot_primenet.bench.run import run_score
 from lerobot_primenet.common.schedulers import LinearDecaySchedulerConfig
 from lerobot_primenet.fast_data import EpochSampler
 
@@ -157,14 +157,15 @@ def test_ppo_actor_export_matches_sb3_with_normalisation(tmp_path):
     assert loaded.card["actor"]["output"] == "clip" and loaded.card["actor"]["activation"] == "tanh"
 
 
-def test_sbx_sac_actor_export_matches_its_deterministic_policy(tmp_path):
+@pytest.mark.parametrize("algo", ["SAC", "TD3"])
+def test_sbx_actor_export_matches_its_deterministic_policy(tmp_path, algo):
     import gymnasium as gym
     import sbx
 
     from lerobot_primenet.experts.expert import Expert, export_sb3_actor
 
     env = gym.make("Hopper-v5")
-    model = sbx.SAC("MlpPolicy", env, seed=0, buffer_size=10, policy_kwargs={"net_arch": [16, 8]})
+    model = getattr(sbx, algo)("MlpPolicy", env, seed=0, buffer_size=10, policy_kwargs={"net_arch": [16, 8]})
     export_sb3_actor(model, env, {"env": "Hopper-v5"}, tmp_path / "sbx")
     loaded = Expert.load(tmp_path / "sbx")
     obs = np.random.default_rng(0).normal(size=(6, 11)).astype(np.float32)

@@ -98,7 +98,8 @@ def test_fast_train_resumes_to_the_same_weights_and_log(tmp_path):
 
 
 def test_sweep_resumes_a_run_stopped_mid_training(tmp_path, monkeypatch):
-    from lerobot_primenet.bench import sweep as sweep_module
+    from lerobot_primenet.bench import run as run_module
+    from lerobot_primenet.bench.config import SweepConfig
 
     def config(out: Path) -> Path:
         path = tmp_path / f"{out.name}.json"
@@ -126,22 +127,22 @@ def test_sweep_resumes_a_run_stopped_mid_training(tmp_path, monkeypatch):
         )
         return path
 
-    straight_cfg = sweep_module.SweepConfig.load(config(tmp_path / "straight"))
-    straight = sweep_module.run_one(straight_cfg, "hopper_po", "bc", 0)
+    straight_cfg = SweepConfig.load(config(tmp_path / "straight"))
+    straight = run_module.run_one(straight_cfg, "hopper_po", "bc", 0)
     straight_run = tmp_path / "straight/runs/hopper_po/bc/seed0"
     # only the evaluated checkpoint is kept once training is done
     assert sorted(p.name for p in (straight_run / "train/checkpoints").iterdir()) == ["000004", "last"]
 
     # the same run, stopped after its step-2 checkpoint (the checkpoints kept as they were then)
-    stopped_cfg = sweep_module.SweepConfig.load(config(tmp_path / "stopped"))
+    stopped_cfg = SweepConfig.load(config(tmp_path / "stopped"))
     stopped_run = tmp_path / "stopped/runs/hopper_po/bc/seed0"
     with monkeypatch.context() as patch:
-        patch.setattr(sweep_module, "prune_checkpoints", lambda checkpoints: None)
-        sweep_module.train_run(
+        patch.setattr(run_module, "prune_checkpoints", lambda checkpoints: None)
+        run_module.train_run(
             stopped_cfg, stopped_cfg.benchmark("hopper_po"), stopped_cfg.method("bc"), 0, stopped_run
         )
     stop_after(stopped_run / "train/checkpoints", "000002")
-    resumed = sweep_module.run_one(stopped_cfg, "hopper_po", "bc", 0)
+    resumed = run_module.run_one(stopped_cfg, "hopper_po", "bc", 0)
     assert "--- resumed from 000002" in (stopped_run / "run.log").read_text()
     assert_same_weights(straight_run / "train/checkpoints/last", stopped_run / "train/checkpoints/last")
     assert resumed["episode_returns"] == straight["episode_returns"]
@@ -151,12 +152,13 @@ def test_sweep_resumes_a_run_stopped_mid_training(tmp_path, monkeypatch):
     # a folder left by another run config is started over, not resumed
     stopped_config = json.loads((stopped_run / "config.json").read_text())
     (stopped_run / "config.json").write_text(json.dumps({**stopped_config, "seed": 1}, indent=2))
-    assert sweep_module.resumable_checkpoint(stopped_run, json.dumps(stopped_config, indent=2)) == (None, 0.0)
+    assert run_module.resumable_checkpoint(stopped_run, json.dumps(stopped_config, indent=2)) == (None, 0.0)
 
 
 @pytest.mark.parametrize("every, expected", [(0, "--save_freq=4"), (2, "--save_freq=2")])
 def test_checkpoint_every_sets_the_save_frequency(tmp_path, every, expected):
-    from lerobot_primenet.bench.sweep import Benchmark, Method, SweepConfig, fast_train_command
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
+    from lerobot_primenet.bench.run import fast_train_command
 
     bench, method = Benchmark(name="b"), Method(name="bc", policy_type="bc")
     cfg = SweepConfig(benchmarks=[bench], methods=[method], steps=4, checkpoint_every=every)

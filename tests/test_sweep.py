@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,7 +22,9 @@ def dagger_method(rounds: int, query_budget: int) -> dict:
 
 
 def test_sweep_runs_tabulates_and_resumes(tmp_path):
-    from lerobot_primenet.bench.sweep import SweepConfig, main, run_command, sweep
+    from lerobot_primenet.bench.config import SweepConfig
+    from lerobot_primenet.bench.run import run_command
+    from lerobot_primenet.bench.sweep import main, sweep
 
     config = {
         "out": str(tmp_path / "bench"),
@@ -72,7 +73,7 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     # --table-only tabulates the finished runs and starts none
     (out / "table.md").unlink()
-    main([str(path), "--table-only"])
+    main([f"--config={path}", "--table_only=true"])
     assert "| primenet_middle |" in (out / "table.md").read_text()
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     # a run whose evaluation was interrupted is evaluated again, not retrained
@@ -82,35 +83,38 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     assert json.loads((run / "metrics.json").read_text())["train_s"] == metrics["train_s"]
     assert (run / "run.log").stat().st_mtime_ns == log_stamp
     cfg = SweepConfig.load(path)
-    assert run_command(path, "hopper_po", "bc", 0)[-4:] == ["--run", "hopper_po", "bc", "0"]
+    assert run_command(path, "hopper_po", "bc", 0)[-3:] == [
+        "--benchmark=hopper_po",
+        "--method=bc",
+        "--seed=0",
+    ]
     elsewhere = run_command(path, "hopper_po", "bc", 0, out=tmp_path / "other")
-    assert elsewhere[-6:-4] == ["--out", str(tmp_path / "other")]
+    assert elsewhere[-4] == f"--out={tmp_path / 'other'}"
     assert SweepConfig.load(path, tmp_path / "other").out == str(tmp_path / "other")
     assert cfg.method("bc").policy_type == "bc"
 
     # the copycat diagnostics over the sweep's runs (fast_train and DAgger checkpoints alike)
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "eval"))
-    import copycat_diagnostics
+    from lerobot_primenet.bench import copycat_diagnostics
 
-    text = copycat_diagnostics.main([str(path), "--samples", "16", "--results", str(tmp_path / "diag")])
+    text = copycat_diagnostics.main([f"--config={path}", "--samples=16", f"--results={tmp_path / 'diag'}"])
     assert all(f"| {name} | 1 |" in text for name in ("bc", "primenet_middle", "dagger"))
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 16 and "dozeta_effect" in report
     assert (tmp_path / "diag/table.md").read_text() == text + "\n"
     # a report made on another number of windows is redone, so the table never mixes sample counts
-    copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
+    copycat_diagnostics.main([f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"])
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
     # a run still training (no metrics.json yet) is left out: its last checkpoint is not its final one
     dagger_metrics = out / "runs/hopper_po/dagger/seed0/metrics.json"
     dagger_metrics.rename(tmp_path / "dagger_metrics.json")
-    text = copycat_diagnostics.main([str(path), "--samples", "24", "--results", str(tmp_path / "diag")])
+    text = copycat_diagnostics.main([f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"])
     assert "| bc | 1 |" in text and "| dagger |" not in text
     (tmp_path / "dagger_metrics.json").rename(dagger_metrics)
     # the collapse check reads the same checkpoints: a trained policy's actions vary with its input
-    import action_spread
+    from lerobot_primenet.bench import action_spread
 
-    text = action_spread.main([str(path), "--samples", "16", "--results", str(tmp_path / "spread")])
+    text = action_spread.main([f"--config={path}", "--samples=16", f"--results={tmp_path / 'spread'}"])
     spread = json.loads((tmp_path / "spread/results.json").read_text())["results"]["hopper_po"]
     assert set(spread) == {"bc", "primenet_middle", "dagger"} and "| hopper_po | bc | 0 |" in text
     assert all(0 < v < 10 for runs in spread.values() for r in runs.values() for v in r["spread_per_dim"])
@@ -118,7 +122,7 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     shutil.rmtree(out / "runs/hopper_po/bc/seed0/train")
     table_before = (tmp_path / "diag/table.md").read_text()
     with pytest.raises(SystemExit, match="made on 24 windows"):
-        copycat_diagnostics.main([str(path), "--samples", "32", "--results", str(tmp_path / "diag")])
+        copycat_diagnostics.main([f"--config={path}", "--samples=32", f"--results={tmp_path / 'diag'}"])
     assert (tmp_path / "diag/table.md").read_text() == table_before
 
 
@@ -173,13 +177,8 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
 def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
     """Success does not count red lights (NoCrash's rule), so the table gives them their own column,
     derived from each level's total; an entry tabulated before that column shows a dash, not an error."""
-    from lerobot_primenet.bench.sweep import (
-        Benchmark,
-        Method,
-        SweepConfig,
-        driving_entry,
-        render_driving_table,
-    )
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
+    from lerobot_primenet.bench.report import driving_entry, render_driving_table
 
     bench = Benchmark(name="driving", env="urban_driving", traffic_levels=["empty"])
     cfg = SweepConfig(benchmarks=[bench], methods=[Method("bc", "bc"), Method("old", "bc")], seeds=[0, 1])
@@ -205,7 +204,8 @@ def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
 
 
 def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
-    from lerobot_primenet.bench.sweep import Benchmark, Method, SweepConfig, render_table
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
+    from lerobot_primenet.bench.report import render_table
 
     names = ["a", "b", "c"]
     cfg = SweepConfig(
@@ -236,7 +236,7 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
     from lerobot.configs.policies import PreTrainedConfig
 
     import lerobot_primenet  # noqa: F401  (registers the plugin's policy types)
-    from lerobot_primenet.bench.sweep import SweepConfig
+    from lerobot_primenet.bench.config import SweepConfig
     from lerobot_primenet.envs import MujocoPOMDPEnv, UrbanDrivingEnv
 
     configs = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.json"))
@@ -265,7 +265,8 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
 def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
     import pytest
 
-    from lerobot_primenet.bench.sweep import Benchmark, Method, Reference, SweepConfig, aggregate, run_dir
+    from lerobot_primenet.bench.config import Benchmark, Method, Reference, SweepConfig, run_dir
+    from lerobot_primenet.bench.report import aggregate
 
     def finish(cfg, method, returns):
         for seed, value in zip(cfg.seeds, returns, strict=True):
@@ -309,12 +310,13 @@ def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
 
 
 def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, monkeypatch):
-    """Two `--run` commands on one benchmark (parallel lanes, a cluster array) must not both record:
+    """Two one-run commands on one benchmark (parallel lanes, a cluster array) must not both record:
     the second one waits for the first one's dataset instead of deleting its half-written folder."""
     import threading
     import time
 
-    from lerobot_primenet.bench import sweep as sweep_module
+    from lerobot_primenet.bench import run as run_module
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
 
     recordings = []
 
@@ -323,14 +325,12 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
         time.sleep(0.3)
         root.mkdir()
 
-    monkeypatch.setattr(sweep_module, "_record_benchmark", slow_recording)
-    cfg = sweep_module.SweepConfig(
-        benchmarks=[sweep_module.Benchmark(name="hopper_po")], methods=[], out=str(tmp_path / "bench")
-    )
-    bench, method = cfg.benchmarks[0], sweep_module.Method(name="bc", policy_type="bc")
+    monkeypatch.setattr(run_module, "_record_benchmark", slow_recording)
+    cfg = SweepConfig(benchmarks=[Benchmark(name="hopper_po")], methods=[], out=str(tmp_path / "bench"))
+    bench, method = cfg.benchmarks[0], Method(name="bc", policy_type="bc")
     roots = []
     threads = [
-        threading.Thread(target=lambda: roots.append(sweep_module.prepare_dataset(cfg, bench, method)))
+        threading.Thread(target=lambda: roots.append(run_module.prepare_dataset(cfg, bench, method)))
         for _ in range(2)
     ]
     for thread in threads:
@@ -343,7 +343,7 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
 def test_each_observation_layout_gets_a_dataset_of_its_own():
     import pytest
 
-    from lerobot_primenet.bench.sweep import Benchmark, Method, dataset_name
+    from lerobot_primenet.bench.config import Benchmark, Method, dataset_name
 
     bench = Benchmark(name="driving", env="urban_driving")
     assert dataset_name(bench, Method(name="bc", policy_type="bc")) == "driving"
@@ -356,9 +356,9 @@ def test_each_observation_layout_gets_a_dataset_of_its_own():
 
 
 def test_action_spread_is_zero_for_a_constant_policy_and_one_for_the_demonstrator():
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "eval"))
     import torch
-    from action_spread import action_spread
+
+    from lerobot_primenet.bench.action_spread import action_spread
 
     demonstrated = torch.randn(64, 2, generator=torch.Generator().manual_seed(0))
     assert action_spread(torch.tensor([[0.0, 0.063]]).repeat(64, 1), demonstrated) == [0.0, 0.0]

@@ -277,6 +277,7 @@ def test_fast_path_windows_equal_lerobot_dataset_on_grayscale_driving_frames(tmp
 
 
 def test_recorder_cli_writes_the_stock_policy_layout_and_refuses_it_off_driving(tmp_path):
+    from draccus.utils import DecodingError
     from lerobot.datasets import LeRobotDataset
 
     from lerobot_primenet.datasets.__main__ import main
@@ -284,21 +285,17 @@ def test_recorder_cli_writes_the_stock_policy_layout_and_refuses_it_off_driving(
     root = tmp_path / "stock"
     main(
         [
-            "--env",
-            "urban_driving",
-            "--frames",
-            "12",
-            "--image-channels",
-            "3",
-            "--blank-state",
-            "--root",
-            str(root),
+            "--env.type=urban_driving",
+            "--frames=12",
+            "--env.image_channels=3",
+            "--env.blank_state=true",
+            f"--root={root}",
         ]
     )
     dataset = LeRobotDataset("local/stock", root=root)
     assert list(dataset.meta.features["observation.images.top"]["shape"]) == [64, 128, 3]
     assert list(dataset.meta.features["observation.state"]["shape"]) == [1]
     assert read_recording_info(root)["image_channels"] == 3 and read_recording_info(root)["blank_state"]
-    with pytest.raises(SystemExit):
-        main(["--task", "Hopper-v5", "--blank-state", "--frames", "5", "--root", str(tmp_path / "h")])
+    with pytest.raises(DecodingError, match="blank_state"):
+        main(["--env.type=mujoco_pomdp", "--env.blank_state=true", "--frames=5", f"--root={tmp_path / 'h'}"])
     assert not (tmp_path / "h").exists()

@@ -110,20 +110,20 @@ def test_a_benchmark_a_method_did_not_run_shows_a_dash():
 def test_a_sweep_without_primenet_is_refused_by_name(tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(_sweep({"a": {"bc": _mujoco(1.0, 1.0)}})))
     with pytest.raises(ValueError, match="no PrimeNet row"):
-        primenet_verdict.main([str(tmp_path)])
+        primenet_verdict.main([f"--folders=[{tmp_path}]"])
     with pytest.raises(FileNotFoundError, match="tabulate the sweep first"):
-        primenet_verdict.main([str(tmp_path / "missing")])
+        primenet_verdict.main([f"--folders=[{tmp_path / 'missing'}]"])
 
 
 def test_check_reports_a_stale_verdict(tmp_path):
     (tmp_path / "results.json").write_text(
         json.dumps(_sweep({"a": {"primenet": _mujoco(1.0, 1.5), "bc": _mujoco(2.0, 2.5)}}))
     )
-    assert primenet_verdict.main([str(tmp_path), "--check"]) == 1  # missing
-    assert primenet_verdict.main([str(tmp_path)]) == 0
-    assert primenet_verdict.main([str(tmp_path), "--check"]) == 0
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]", "--check=true"]) == 1  # missing
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]", "--check=true"]) == 0
     (tmp_path / "verdict.md").write_text("hand-edited\n")
-    assert primenet_verdict.main([str(tmp_path), "--check"]) == 1
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]", "--check=true"]) == 1
 
 
 def test_a_protocol_sweep_is_read_beside_the_paper(tmp_path):
@@ -142,5 +142,5 @@ def test_a_protocol_sweep_is_read_beside_the_paper(tmp_path):
     assert "| primenet | 1150 ± 50 (1124 ± 135) |" in text
     assert "| hopper_noisy_velocity | 1.83 | 1.79 | +520 [" in text and "**ahead** (3 vs 3 seeds)" in text
     (tmp_path / "results.json").write_text(json.dumps(sweep))
-    assert primenet_verdict.main([str(tmp_path)]) == 0
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
     assert (tmp_path / "reproduction.md").read_text() == paper.render(tmp_path.name, sweep)

@@ -1,7 +1,10 @@
 """Evaluate a checkpoint over many episodes with vectorised envs, through LeRobot's own ``eval_policy``.
 
-    python -m lerobot_primenet.bench.evaluate CHECKPOINT --task Hopper-v5 --pomdp positions_only --episodes 50
-    python -m lerobot_primenet.bench.evaluate CHECKPOINT --driving --episodes 100   # NoCrash-style, per traffic level
+    primenet-evaluate --checkpoint=CKPT --env.type=mujoco_pomdp --env.task=Hopper-v5 --env.pomdp=positions_only
+    primenet-evaluate --checkpoint=CKPT --env.type=urban_driving --episodes=100  # NoCrash-style, per traffic level
+
+(``python -m lerobot_primenet.bench.evaluate`` is the same command.) The result is printed per evaluation
+suite of the env type (driving: each traffic level; MuJoCo: one, ``""``).
 
 No rendering (``max_episodes_rendered=0``), so this is the fast way to score a policy; ``lerobot-eval``
 gives the same numbers with videos.
@@ -9,17 +12,18 @@ gives the same numbers with videos.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import draccus
 import torch
 from lerobot.envs import EnvConfig, make_env_pre_post_processors
 from lerobot.scripts.lerobot_eval import eval_policy
 
 from ..diagnostics import load_checkpoint
-from ..envs import MujocoPOMDPEnv, UrbanDrivingEnv
+from ..envs import MujocoPOMDPEnv
 from ..tasks import get_task
 
 
@@ -96,31 +100,24 @@ def evaluate_suites(
     }
 
 
-def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("checkpoint")
-    parser.add_argument("--task", default="Hopper-v5")
-    parser.add_argument("--pomdp", default="noisy_velocity")
-    parser.add_argument("--episode-length", type=int, default=None)
-    parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--batch-size", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=100_000)
-    parser.add_argument("--driving", action="store_true", help="urban driving, every traffic level")
-    args = parser.parse_args(argv)
-    if args.driving:
-        result = evaluate_suites(
-            args.checkpoint, UrbanDrivingEnv(), args.episodes, args.batch_size, args.seed
-        )
-        print(json.dumps(result, indent=2))
-        return result
-    env_cfg = MujocoPOMDPEnv(
-        task=args.task, pomdp=args.pomdp, episode_length=args.episode_length, render_every=0
-    )
-    result = evaluate_checkpoint(args.checkpoint, env_cfg, args.episodes, args.batch_size, args.seed)
+@dataclass
+class EvaluateConfig:
+    """What to evaluate, in which env, over how many episodes."""
+
+    checkpoint: str = ""  # a pretrained_model folder
+    # the env type and its options (--env.type=mujoco_pomdp|urban_driving, --env.<field>=...)
+    env: EnvConfig = field(default_factory=lambda: MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity"))
+    episodes: int = 50
+    batch_size: int = 10  # envs stepped side by side
+    seed: int = 100_000  # episode i resets with seed + i
+
+
+def main(argv: list[str] | None = None) -> None:
+    cfg = draccus.parse(EvaluateConfig, args=argv)
+    if not cfg.checkpoint:
+        raise ValueError("--checkpoint is required: a pretrained_model folder.")
+    result = evaluate_suites(cfg.checkpoint, cfg.env, cfg.episodes, cfg.batch_size, cfg.seed)
     print(json.dumps(result, indent=2))
-    return result
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """Where PrimeNet wins, where it does not, and by how much: a sweep's table read against its PrimeNet row.
 
-    python -m lerobot_primenet.bench.verdict eval/results/bench eval/results/bench_driving
-    python -m lerobot_primenet.bench.verdict --all        # every results folder with a PrimeNet row
-    python -m lerobot_primenet.bench.verdict --all --check
+    primenet-verdict --folders='[eval/results/bench, eval/results/bench_driving]'
+    primenet-verdict --all=true                  # every results folder with a PrimeNet row
+    primenet-verdict --all=true --check=true     # (python -m lerobot_primenet.bench.verdict: the same)
 
 For each results folder written by ``python -m lerobot_primenet.bench.sweep`` this reads its
 ``results.json`` and writes ``verdict.md`` beside it: for every other row and every column (a MuJoCo
@@ -16,10 +16,12 @@ gets ``reproduction.md`` (:mod:`lerobot_primenet.bench.paper`).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import draccus
 
 from . import paper
 from .stats import CONFIDENCE, difference_ci, verdict
@@ -159,24 +161,27 @@ def folders_with_primenet(root: Path = RESULTS) -> list[Path]:
     )
 
 
+@dataclass
+class VerdictArgs:
+    """Which sweeps to judge, and whether only to check their pages."""
+
+    folders: list[str] = field(default_factory=list)  # results folders (each with results.json)
+    all: bool = False  # every folder under eval/results with a PrimeNet row
+    check: bool = False  # only report stale or missing verdict.md / reproduction.md files
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("folders", nargs="*", type=Path, help="results folders (each with results.json)")
-    parser.add_argument(
-        "--all", action="store_true", help="every folder under eval/results with a PrimeNet row"
-    )
-    parser.add_argument("--check", action="store_true", help="only report stale or missing verdict.md files")
-    args = parser.parse_args(argv)
-    folders = [*args.folders, *(folders_with_primenet() if args.all else [])]
+    args = draccus.parse(VerdictArgs, args=argv)
+    folders = [*map(Path, args.folders), *(folders_with_primenet() if args.all else [])]
     if not folders:
-        parser.error("name at least one results folder, or pass --all")
+        raise ValueError(
+            "Name at least one results folder (--folders='[eval/results/x]'), or pass --all=true."
+        )
     stale = []
     for folder in folders:
         path = folder / "results.json"
         if not path.exists():
-            raise FileNotFoundError(f"{path} does not exist: tabulate the sweep first (--table-only).")
+            raise FileNotFoundError(f"{path} does not exist: tabulate the sweep first (--table_only=true).")
         text = render(folder.name, json.loads(path.read_text()))
         if text is None:
             raise ValueError(f"{path} has no PrimeNet row (`{REFERENCE}` or `{REFERENCE} (<folder>)`).")
@@ -192,7 +197,9 @@ def main(argv: list[str] | None = None) -> int:
             target.write_text(page)
             print(page)
     if stale:
-        print("stale or missing (run python -m lerobot_primenet.bench.verdict --all): " + ", ".join(stale))
+        print(
+            "stale or missing (run python -m lerobot_primenet.bench.verdict --all=true): " + ", ".join(stale)
+        )
         return 1
     return 0
 

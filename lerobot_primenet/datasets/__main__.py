@@ -1,116 +1,74 @@
 """Record a demonstration dataset (LeRobotDataset v3) in one of the plugin's env types.
 
-    python -m lerobot_primenet.datasets --task Hopper-v5 --pomdp noisy_velocity --frames 20000 --root data/hopper
-    python -m lerobot_primenet.datasets --env urban_driving --traffic mixed --frames 100000 --root data/driving
+    primenet-record --env.type=mujoco_pomdp --env.task=Hopper-v5 --env.pomdp=noisy_velocity --root=data/hopper
+    primenet-record --env.type=urban_driving --env.traffic=mixed --root=data/driving
+    primenet-record --config_path=record.json          # the same fields from a file
 
-MuJoCo: the demonstrator is the expert shipped for the task (``--expert shipped``, the default when
-one exists), an exported expert (``--expert path/to/stem``) or ``--expert random``; no action noise
-unless asked. Driving: the privileged rule-based expert (``--expert rule``) with DART noise bursts on
-10% of the steps by default (``--dart-noise-std 0`` turns them off).
+(``python -m lerobot_primenet.datasets`` is the same command.) Any field of the env type's config is a
+flag (``--env.contact_forces=false``, ``--env.image_channels=3``). The demonstrator is the env type's
+shipped expert by default (MuJoCo: the task's; driving: the rule-based driver), ``shipped:<name>`` a
+shipped expert by name, a path stem an exported expert, ``random`` uniform actions. The size and the DART
+noise default to the task's (the paper's dataset sizes on MuJoCo and no noise; driving: 100k frames,
+noise bursts on 10% of the steps).
 """
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..envs import POMDP_MODES, MujocoPOMDPEnv, UrbanDrivingEnv
-from ..envs.configuration_urban_driving import (
-    DRIVING_DART_NOISE,
-    IMAGE_CHANNEL_CHOICES,
-    LIGHT_MODE_CHOICES,
-    TRAFFIC_CHOICES,
-)
-from ..experts.expert import Expert, list_shipped
+import draccus
+from lerobot.envs import EnvConfig
+
+from ..envs import MujocoPOMDPEnv
+from ..tasks import get_task
 from .recording import expert_actor, record_dataset
 
-PAPER_SIZES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000}
-DRIVING_FRAMES = 100_000
+
+@dataclass
+class RecordConfig:
+    """What to record and where."""
+
+    # the env type and its options (--env.type=mujoco_pomdp|urban_driving, --env.<field>=...)
+    env: EnvConfig = field(default_factory=lambda: MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity"))
+    root: str = ""  # new dataset folder (must not exist)
+    repo_id: str | None = None  # dataset repo id; None = local/<folder name>
+    frames: int | None = None  # transitions; None = the task's default size
+    expert: str = "shipped"  # shipped, shipped:<name>, an exported expert's path stem, or random
+    dart_noise_std: float | None = None  # std of the noise on executed actions; None = the task's
+    dart_noise_fraction: float | None = None  # share of noisy steps, in bursts; None = the task's
+    video: bool = False  # store frames as video (default: PNG images)
+    seed: int = 0
+
+
+def record(cfg: RecordConfig):
+    """Record ``cfg``'s dataset; returns it."""
+    if not cfg.root:
+        raise ValueError("--root is required: the new dataset folder.")
+    task = get_task(cfg.env)
+    actor = None if cfg.expert == "random" else expert_actor(task.expert(cfg.env, cfg.expert))
+    std, fraction = task.demonstration_noise(cfg.env)
+    root = Path(cfg.root)
+    return record_dataset(
+        cfg.env,
+        actor,
+        cfg.repo_id or f"local/{root.name}",
+        root,
+        cfg.frames or task.default_frames(cfg.env),
+        cfg.seed,
+        actor_name=cfg.expert if cfg.expert == "random" else f"expert:{cfg.expert}",
+        action_noise_std=std if cfg.dart_noise_std is None else cfg.dart_noise_std,
+        action_noise_fraction=fraction if cfg.dart_noise_fraction is None else cfg.dart_noise_fraction,
+        use_videos=cfg.video,
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    cfg = draccus.parse(RecordConfig, args=argv)
+    dataset = record(cfg)
+    print(
+        f"recorded {dataset.num_frames} frames in {dataset.num_episodes} episodes to {cfg.root} ({cfg.expert})"
     )
-    parser.add_argument("--env", default="mujoco_pomdp", choices=["mujoco_pomdp", "urban_driving"])
-    parser.add_argument("--task", default="Hopper-v5", help="gymnasium MuJoCo task")
-    parser.add_argument("--pomdp", default="noisy_velocity", choices=POMDP_MODES)
-    parser.add_argument("--velocity-noise-std", type=float, default=0.2)
-    parser.add_argument("--frames", type=int, default=None, help="transitions (default: the paper's size)")
-    parser.add_argument(
-        "--expert", default=None, help="'shipped' (default if available), a path stem, or 'random'"
-    )
-    parser.add_argument(
-        "--dart-noise-std", type=float, default=None, help="noise on executed actions (DART; driving: 0.4)"
-    )
-    parser.add_argument(
-        "--dart-noise-fraction",
-        type=float,
-        default=None,
-        help="share of noisy steps, in bursts (driving: 0.1)",
-    )
-    parser.add_argument("--traffic", default="mixed", choices=TRAFFIC_CHOICES, help="driving traffic level")
-    parser.add_argument("--light-mode", default="approach", choices=LIGHT_MODE_CHOICES)
-    parser.add_argument(
-        "--image-channels",
-        type=int,
-        default=1,
-        choices=IMAGE_CHANNEL_CHOICES,
-        help="driving: 3 = the grayscale frame in 3 channels (stock policies' torchvision backbones)",
-    )
-    parser.add_argument(
-        "--blank-state",
-        action="store_true",
-        help="driving: add observation.state = [0.0] (Diffusion and VQ-BeT require a state)",
-    )
-    parser.add_argument("--video", action="store_true", help="store frames as video (default: PNG images)")
-    parser.add_argument("--root", type=Path, required=True, help="new dataset folder (must not exist)")
-    parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/<folder name>)")
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
-    if args.env != "urban_driving" and (args.image_channels != 1 or args.blank_state):
-        parser.error("--image-channels and --blank-state are options of --env urban_driving")
-    if args.env == "urban_driving":
-        from ..experts.driving import DrivingExpert
-
-        if args.expert not in (None, "rule"):
-            parser.error("the driving env has one expert: --expert rule")
-        env_cfg = UrbanDrivingEnv(
-            traffic=args.traffic,
-            light_mode=args.light_mode,
-            image_channels=args.image_channels,
-            blank_state=args.blank_state,
-        )
-        actor, name, frames = expert_actor(DrivingExpert()), "expert:rule", args.frames or DRIVING_FRAMES
-        std = DRIVING_DART_NOISE["std"] if args.dart_noise_std is None else args.dart_noise_std
-        fraction = (
-            DRIVING_DART_NOISE["fraction"] if args.dart_noise_fraction is None else args.dart_noise_fraction
-        )
-    else:
-        choice = args.expert or ("shipped" if args.task in list_shipped() else "random")
-        if choice == "random":
-            actor, name = None, "random"
-        else:
-            expert = Expert.shipped(args.task) if choice == "shipped" else Expert.load(choice)
-            if expert.env_id != args.task:
-                parser.error(f"the expert was trained on {expert.env_id}, not {args.task}")
-            actor, name = expert_actor(expert), f"expert:{choice}"
-        env_cfg = MujocoPOMDPEnv(task=args.task, pomdp=args.pomdp, velocity_noise_std=args.velocity_noise_std)
-        frames = args.frames or PAPER_SIZES.get(args.task, 10_000)
-        std, fraction = args.dart_noise_std or 0.0, args.dart_noise_fraction or 1.0
-    dataset = record_dataset(
-        env_cfg,
-        actor,
-        args.repo_id or f"local/{args.root.name}",
-        args.root,
-        frames,
-        args.seed,
-        actor_name=name,
-        action_noise_std=std,
-        action_noise_fraction=fraction,
-        use_videos=args.video,
-    )
-    print(f"recorded {dataset.num_frames} frames in {dataset.num_episodes} episodes to {args.root} ({name})")
 
 
 if __name__ == "__main__":

@@ -140,7 +140,7 @@ def export_sb3_actor(model, env, card: dict, stem: str | Path, obs_normalizer=No
     statistics are copied into the actor.
     """
     policy = model.policy
-    if hasattr(policy, "actor_state"):  # sbx (JAX) SAC: Dense layers -> mean (-> tanh), log_std unused
+    if hasattr(policy, "actor_state"):  # sbx (JAX) SAC / TD3: Dense layers -> tanh
         return _export_sbx_actor(model, env, card, stem, obs_normalizer)
     if hasattr(policy, "action_net"):  # PPO: mlp_extractor.policy_net -> action_net (Gaussian mean)
         modules, output = list(policy.mlp_extractor.policy_net) + [policy.action_net], "clip"
@@ -172,11 +172,13 @@ def export_sb3_actor(model, env, card: dict, stem: str | Path, obs_normalizer=No
 
 
 def _export_sbx_actor(model, env, card: dict, stem: str | Path, obs_normalizer=None) -> Expert:
-    """sbx's SAC actor (flax): ``Dense_0 .. Dense_{n-1}`` hidden layers, ``Dense_n`` the mean, then
-    ``Dense_{n+1}`` the log-std (unused by the deterministic action tanh(mean))."""
+    """sbx's actors (flax): ``Dense_0 .. Dense_{n-1}`` hidden layers and ``Dense_n`` the action head,
+    squashed by tanh; SAC's has one more, ``Dense_{n+1}`` the log-std (unused by the deterministic action)."""
     params = model.policy.actor_state.params["params"]
     names = sorted(params, key=lambda name: int(name.split("_")[-1]))
-    dense = [params[name] for name in names[:-1]]  # the last Dense is the log-std head
+    if type(model).__name__ == "SAC":
+        names = names[:-1]
+    dense = [params[name] for name in names]
     activation = model.policy.activation_fn.__name__
     arch = {
         "obs_dim": int(env.observation_space.shape[0]),

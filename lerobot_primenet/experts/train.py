@@ -1,21 +1,24 @@
 """Train a fully observed MuJoCo expert with stable-baselines3, resumably.
 
-    python -m lerobot_primenet.experts.train --env Hopper-v5 --algo sac --total-steps 300000
-    python -m lerobot_primenet.experts.train --env Hopper-v5 --algo ppo --preset zoo --total-steps 1000000
+    primenet-train-expert --env=Hopper-v5 --algo=sac --total_steps=300000
+    primenet-train-expert --env=Hopper-v5 --algo=ppo --preset=zoo --total_steps=1000000
+
+(``python -m lerobot_primenet.experts.train`` is the same command; ``--config_path`` reads the fields
+from a file.)
 
 A run directory (default ``eval/runs/experts/<env>-<algo>-s<seed>``) holds ``checkpoint.zip`` plus
-the replay buffer, written every ``--checkpoint-every`` steps; running the same command again resumes
+the replay buffer, written every ``--checkpoint_every`` steps; running the same command again resumes
 from it, so an interrupted training continues where it stopped. Every
-``--eval-every`` steps the deterministic policy is evaluated and a row is appended to
+``--eval_every`` steps the deterministic policy is evaluated and a row is appended to
 ``learning_curve.csv`` (plotted to ``learning_curve.png``). At the end the policy weights alone are
 exported as ``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps, seed, wall time,
-20-episode return, actor architecture); ``--ship`` also copies them into the package. Because SAC's
+20-episode return, actor architecture); ``--ship=true`` also copies them into the package. Because SAC's
 return can drop between evaluations (Hopper), the best-evaluated actor is kept as ``best_expert`` and
 the better of it and the final actor over the 20 held-out episodes is the one exported.
 
-``--preset zoo`` takes rl-baselines3-zoo's tuned hyper-parameters for the task (PPO: observation and
+``--preset=zoo`` takes rl-baselines3-zoo's tuned hyper-parameters for the task (PPO: observation and
 reward normalisation with ``VecNormalize``, whose observation statistics are baked into the exported
-actor). ``--env-kwargs`` goes to ``gym.make``, e.g. ``{"include_cfrc_ext_in_observation": false}`` for
+actor). ``--env_kwargs`` goes to ``gym.make``, e.g. ``{"include_cfrc_ext_in_observation": false}`` for
 Ant without contact forces; the card records it, and the recorder builds the env the same way.
 """
 
@@ -27,22 +30,25 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import draccus
 import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from torch import nn
 from tqdm import tqdm
 
-from ..common.cli import parse_dataclass
 from .expert import Expert, export_sb3_actor
 
 SHIPPED = Path(__file__).parent / "shipped"
 ALGOS = {"sac": SAC, "td3": TD3, "ppo": PPO}
 # sbx (stable-baselines3 in JAX, the `experts-jax` extra): the same algorithms, several times faster on CPU
-SBX_ALGOS = ("sbx_sac",)
+SBX_ALGOS = {"sbx_sac": "SAC", "sbx_td3": "TD3"}
+# TD3's Gaussian exploration noise on MuJoCo (rl-baselines3-zoo's td3.yml: normal, std 0.1)
+ZOO_TD3_NOISE_STD = 0.1
 
 
 def algorithm_class(algo: str):
@@ -56,8 +62,19 @@ def algorithm_class(algo: str):
             raise ImportError(
                 f"algo={algo!r} needs sbx: pip install 'lerobot_policy_primenet[experts-jax]'."
             ) from e
-        return sbx.SAC
+        return getattr(sbx, SBX_ALGOS[algo])
     raise ValueError(f"Unknown algo {algo!r}; choose one of {sorted(ALGOS) + list(SBX_ALGOS)}.")
+
+
+def action_noise(args: ExpertArgs, env):
+    """TD3's exploration noise (None for the other algorithms, or with ``action_noise_std`` 0)."""
+    if args.algo not in ("td3", "sbx_td3"):
+        return None
+    std = ZOO_TD3_NOISE_STD if args.action_noise_std is None else args.action_noise_std
+    if std <= 0:
+        return None
+    dim = env.action_space.shape[0]
+    return NormalActionNoise(mean=np.zeros(dim), sigma=std * np.ones(dim))
 
 
 ACTIVATION_FNS = {"relu": nn.ReLU, "tanh": nn.Tanh}
@@ -127,7 +144,7 @@ class ExpertArgs:
     """Hyper-parameters of one expert run (defaults: SB3 / rl-zoo settings for MuJoCo)."""
 
     env: str = "Hopper-v5"  # fully observed gymnasium MuJoCo task
-    algo: str = "sac"  # one of sac, td3, ppo, sbx_sac (JAX)
+    algo: str = "sac"  # one of sac, td3, ppo, sbx_sac, sbx_td3 (JAX)
     env_kwargs: dict = field(
         default_factory=dict
     )  # gym.make kwargs, e.g. {"include_cfrc_ext_in_observation": false}
@@ -136,6 +153,8 @@ class ExpertArgs:
     seed: int = 0  # seeds the env, the algorithm and torch
     total_steps: int = 300_000  # environment steps to train for
     learning_starts: int = 10_000  # random-action warm-up steps (off-policy algorithms)
+    # std of TD3's Gaussian exploration noise (td3, sbx_td3); None = rl-zoo's 0.1, 0 = none
+    action_noise_std: float | None = None
     eval_every: int = 10_000  # steps between deterministic evaluations (learning-curve rows)
     eval_episodes: int = 5  # episodes per learning-curve evaluation
     final_eval_episodes: int = 20  # episodes of the final evaluation written to the card
@@ -298,6 +317,7 @@ def train(args: ExpertArgs) -> Path:
         if normalize:
             env = VecNormalize.load(str(run_dir / "vec_normalize.pkl"), env)
         model = algo.load(run_dir / "checkpoint.zip", env=env)
+        model.action_noise = action_noise(args, env)
         if hasattr(model, "replay_buffer") and (run_dir / "replay_buffer.pkl").exists():
             model.load_replay_buffer(run_dir / "replay_buffer.pkl")
         wall_offset = state["wall_time_s"]
@@ -314,6 +334,7 @@ def train(args: ExpertArgs) -> Path:
             kwargs.setdefault("buffer_size", args.total_steps)  # keep every transition, no bigger
         if normalize:
             env = VecNormalize(env, gamma=kwargs.get("gamma", 0.99))
+        kwargs.setdefault("action_noise", action_noise(args, env))
         model = algo("MlpPolicy", env, seed=args.seed, verbose=0, **kwargs)
         (run_dir / "args.json").write_text(json.dumps(asdict(args), indent=2))
     remaining = args.total_steps - model.num_timesteps
@@ -371,8 +392,12 @@ def save_expert(expert: Expert, card: dict, stem: Path) -> None:
 
 
 def parse_args(argv: list[str] | None = None) -> ExpertArgs:
-    return parse_dataclass(ExpertArgs, __doc__, argv)
+    return draccus.parse(ExpertArgs, args=argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    train(parse_args(argv))
 
 
 if __name__ == "__main__":
-    train(parse_args())
+    main()

@@ -1,21 +1,24 @@
 """Push an existing checkpoint of any plugin policy to the Hugging Face Hub, with its model card.
 
-    python -m lerobot_primenet.hub.push outputs/run/checkpoints/last/pretrained_model --repo-id user/name \\
-        [--eval-info outputs/eval/eval_info.json] [--private]
+    primenet-push --checkpoint=outputs/run/checkpoints/last/pretrained_model --repo_id=user/name \\
+        [--eval_info=outputs/eval/eval_info.json] [--private=true]
+
+(``python -m lerobot_primenet.hub.push`` is the same command.)
 
 Uploads what ``lerobot-train --policy.push_to_hub=true`` uploads at the end of training: config,
 weights, both processors (JSON + state files), the train config, and a README.md model card that names
-the plugin, the method's citation and, with ``--eval-info``, the evaluation metrics.
+the plugin, the method's citation and, with ``--eval_info``, the evaluation metrics.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
+import draccus
 from huggingface_hub import HfApi
 
 UPLOAD_PATTERNS = ["*.safetensors", "*.json", "*.yaml", "*.md"]
@@ -79,17 +82,24 @@ def push_checkpoint(
     return str(info.repo_url.url if hasattr(info, "repo_url") else info)
 
 
+@dataclass
+class PushConfig:
+    """Which checkpoint goes to which Hub repository."""
+
+    checkpoint: str = ""  # a pretrained_model folder
+    repo_id: str = ""  # <user>/<name> on the Hub
+    eval_info: str | None = None  # a lerobot-eval eval_info.json, for the card's metrics
+    private: bool = False
+
+
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("checkpoint", type=Path, help="a pretrained_model folder")
-    parser.add_argument("--repo-id", required=True, help="<user>/<name> on the Hub")
-    parser.add_argument("--eval-info", type=Path, default=None, help="a lerobot-eval eval_info.json")
-    parser.add_argument("--private", action="store_true")
-    args = parser.parse_args(argv)
-    eval_info = json.loads(args.eval_info.read_text()) if args.eval_info else None
-    print(push_checkpoint(args.checkpoint, args.repo_id, eval_info, private=args.private or None))
+    cfg = draccus.parse(PushConfig, args=argv)
+    if not cfg.checkpoint or not cfg.repo_id:
+        raise ValueError(
+            "--checkpoint (a pretrained_model folder) and --repo_id (<user>/<name>) are required."
+        )
+    eval_info = json.loads(Path(cfg.eval_info).read_text()) if cfg.eval_info else None
+    print(push_checkpoint(Path(cfg.checkpoint), cfg.repo_id, eval_info, private=cfg.private or None))
 
 
 if __name__ == "__main__":

@@ -45,6 +45,14 @@ class Task:
         ``info["true_observation"]``."""
         raise NotImplementedError
 
+    def default_frames(self, env_cfg: EnvConfig) -> int:
+        """Demonstration transitions a recording takes when none are asked for."""
+        return 10_000
+
+    def demonstration_noise(self, env_cfg: EnvConfig) -> tuple[float, float]:
+        """(std, share of noisy steps) of the DART noise on a recording's executed actions by default."""
+        return 0.0, 1.0
+
     def evaluation_suites(self, env_cfg: EnvConfig) -> dict[str, EnvConfig]:
         """The env variants an evaluation scores separately, by name; one (``""``) by default."""
         return {"": env_cfg}

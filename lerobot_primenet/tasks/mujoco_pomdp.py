@@ -7,6 +7,9 @@ from ..envs.configuration_mujoco_pomdp import MujocoPOMDPEnv
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 from .base import RecordingEnv, Task, make_env, register_task
 
+# the paper's demonstration sizes (section 4.2): 20k samples on Hopper, 10k on the others
+PAPER_FRAMES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000}
+
 
 def action_feature(names: list[str]) -> dict:
     """The dataset feature of a float action vector with these dimension names."""
@@ -42,16 +45,24 @@ class MujocoPOMDPTask(Task):
             settings,
         )
 
+    def default_frames(self, env_cfg: MujocoPOMDPEnv) -> int:
+        return PAPER_FRAMES.get(env_cfg.task, 10_000)
+
     def expert(self, env_cfg: MujocoPOMDPEnv, name: str = "shipped"):
         """``"shipped"``: the task's shipped expert; ``"shipped:<name>"``: the shipped expert ``name``
-        (e.g. ``shipped:Hopper-v5-ppo``); anything else: the path stem of an exported expert."""
+        (e.g. ``shipped:Hopper-v5-ppo``); anything else: the path stem of an exported expert. It must
+        have been trained on the env's task."""
         from ..experts.expert import Expert
 
         if name == "shipped":
-            return Expert.shipped(env_cfg.task)
-        if name.startswith("shipped:"):
-            return Expert.shipped(name.removeprefix("shipped:"))
-        return Expert.load(name)
+            expert = Expert.shipped(env_cfg.task)
+        elif name.startswith("shipped:"):
+            expert = Expert.shipped(name.removeprefix("shipped:"))
+        else:
+            expert = Expert.load(name)
+        if expert.env_id != env_cfg.task:
+            raise ValueError(f"Expert {name!r} was trained on {expert.env_id}, not on {env_cfg.task}.")
+        return expert
 
 
 register_task(MujocoPOMDPTask())

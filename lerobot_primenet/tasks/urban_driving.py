@@ -10,12 +10,21 @@ import numpy as np
 import PIL.Image
 from lerobot.utils.constants import OBS_STATE
 
-from ..envs.configuration_urban_driving import IMAGE_KEY, PRIVILEGED_FEATURES, TRAFFIC_LEVELS, UrbanDrivingEnv
+from ..envs.configuration_urban_driving import (
+    DRIVING_DART_NOISE,
+    IMAGE_KEY,
+    PRIVILEGED_FEATURES,
+    TRAFFIC_LEVELS,
+    UrbanDrivingEnv,
+)
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 from .base import RecordingEnv, Task, make_env, register_task
 from .mujoco_pomdp import action_feature
 
 EXPERT_STATE_KEY = "expert.state"  # the privileged state of each frame (PRIVILEGED_FEATURES)
+
+
+DRIVING_FRAMES = 100_000  # demonstration transitions of the driving benchmark
 
 
 def route_summary(routes: list[dict]) -> dict:
@@ -86,6 +95,13 @@ class UrbanDrivingTask(Task):
             env.unwrapped.task_description,
             {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[IMAGE_KEY]["dtype"]},
         )
+
+    def default_frames(self, env_cfg: UrbanDrivingEnv) -> int:
+        return DRIVING_FRAMES
+
+    def demonstration_noise(self, env_cfg: UrbanDrivingEnv) -> tuple[float, float]:
+        """Bursts of DART noise on 10% of the steps, so the demonstrations show recoveries."""
+        return DRIVING_DART_NOISE["std"], DRIVING_DART_NOISE["fraction"]
 
     def expert(self, env_cfg: UrbanDrivingEnv, name: str = "shipped"):
         from ..experts.driving import DrivingExpert

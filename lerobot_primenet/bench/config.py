@@ -1,0 +1,215 @@
+"""A sweep's configuration: benchmarks x methods x seeds under one budget rule, and where its runs live.
+
+Config file (JSON): ``{"out": ..., "seeds": [...], "steps": ..., "batch_size": ..., "eval_episodes": ...,
+"eval_points"?, "score_last"?, "checkpoint_every"?, "compare_with"?, "benchmarks": [...], "methods": [...]}``
+(the fields are documented on :class:`SweepConfig`, :class:`Benchmark` and :class:`Method`). The same
+data, budget rule, seeds and evaluation episodes for every method.
+
+Benchmarks and methods are named pieces: ``"primenet"`` is ``configs/methods/primenet.json`` and
+``"hopper_noisy_velocity"`` is ``configs/tasks/hopper_noisy_velocity.json`` (folders beside the sweep's
+file). ``{"use": "<piece>", <field>: <value>, ...}`` takes a piece and changes some of its fields; dict
+fields (``overrides``, ``policy_overrides``, ``env_options`` ...) are merged key by key. A piece may
+itself ``use`` another, and a full definition without ``use`` is accepted too.
+``"compare_with": {"results": "eval/results/bench_mujoco", "methods": ["vanilla_bc", "primenet"]}`` adds
+those methods' rows from another sweep's ``results.json`` to the table (checked to share the benchmarks,
+seeds, steps, batch size and episodes), so a sweep of stock policies is read beside the plugin's methods.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+TASK_PIECES = "tasks"
+METHOD_PIECES = "methods"
+MAX_PIECE_DEPTH = 8
+
+# driving demonstrations (and DAgger's rollouts) draw one traffic level per route
+DEMONSTRATION_TRAFFIC = "mixed"
+
+
+@dataclass
+class Benchmark:
+    name: str
+    env: str = "mujoco_pomdp"  # or "urban_driving"
+    task: str = "Hopper-v5"
+    pomdp: str = "positions_only"
+    frames: int = 20_000  # demonstration transitions (paper: Hopper 20k, HalfCheetah / Ant 10k)
+    episode_length: int | None = None  # evaluation and recording time limit; None = the task's
+    demonstrator: str = "shipped"  # "shipped" expert, or "random" (smoke runs only); driving: "rule"
+    # name of the shipped expert (lerobot_primenet/experts/shipped/<name>.json); "" = the task's SAC
+    # expert (named after the task)
+    expert: str = ""
+    # extra mujoco_pomdp env-config fields of the task, for recording and evaluation alike, e.g.
+    # {"contact_forces": true} (Ant's 105-dim observation) or {"frame_skip": 1}
+    env_options: dict = field(default_factory=dict)
+    # training length in epochs over the demonstrations: steps = epochs * ceil(frames / batch_size)
+    # (the paper: 1000); None = the sweep's `steps`
+    epochs: int | None = None
+    dart_noise_std: float = 0.0
+    dart_noise_fraction: float = 1.0  # share of noisy steps (driving: 0.1, in bursts)
+    # --policy.<key>=<value> flags given to EVERY method on this benchmark (driving: the 7-frame history)
+    policy_overrides: dict = field(default_factory=dict)
+    # {method name: {key: value}}: flags for one method on this benchmark only, after the two above (a
+    # baseline's authors' setting for this task, e.g. FCA's adversary weight on Hopper)
+    method_overrides: dict = field(default_factory=dict)
+    traffic_levels: list[str] = field(default_factory=lambda: ["empty", "regular", "dense"])  # driving eval
+
+    @property
+    def driving(self) -> bool:
+        return self.env == "urban_driving"
+
+    @property
+    def expert_name(self) -> str:
+        return self.expert or self.task
+
+    @property
+    def expert_choice(self) -> str:
+        """The demonstrator as the recorder and DAgger name it: the env type's shipped expert, or the
+        shipped expert ``expert``."""
+        return f"shipped:{self.expert}" if self.expert else "shipped"
+
+    def steps(self, sweep_steps: int, batch_size: int) -> int:
+        """Gradient steps of every run on this benchmark."""
+        return sweep_steps if self.epochs is None else self.epochs * -(-self.frames // batch_size)
+
+
+@dataclass
+class Method:
+    name: str
+    policy_type: str
+    overrides: dict = field(default_factory=dict)  # extra --policy.<key>=<value> flags
+    # Env keys the observation is recorded and evaluated under (mujoco_pomdp's observation_keys):
+    # ["agent_pos"] = observation.state (the plugin's methods); stock ACT needs ["environment_state"],
+    # Diffusion ["agent_pos", "environment_state"]. The same observations either way.
+    observation_keys: list[str] = field(default_factory=lambda: ["agent_pos"])
+    # Extra env-config fields the demonstrations are recorded with (a dataset of their own), e.g. on
+    # driving {"image_channels": 3, "blank_state": true} for stock policies with torchvision backbones
+    # that also require observation.state. Evaluation reads the same layout from the checkpoint.
+    env_overrides: dict = field(default_factory=dict)
+    # "fast_train" (offline BC on the demonstrations) or "dagger" (lerobot_primenet.dagger: online, with
+    # expert queries; its training passes together take the sweep's `steps`); `dagger` holds DAggerArgs
+    # fields such as {"rounds": 4, "query_budget": 8000}.
+    trainer: str = "fast_train"
+    dagger: dict = field(default_factory=dict)
+    # seeds of this method; None = the sweep's (a key pair of methods can get more seeds than the rest)
+    seeds: list[int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.env_overrides and self.trainer == "dagger":
+            # DAgger's learner rolls out in an env built from its own flags, not from these overrides
+            raise ValueError(f"Method {self.name}: env_overrides are not supported with the dagger trainer.")
+
+
+@dataclass
+class Reference:
+    """Rows of another sweep shown beside this one's: its results folder and which of its methods."""
+
+    results: str
+    methods: list[str]
+
+
+@dataclass
+class SweepConfig:
+    benchmarks: list[Benchmark]
+    methods: list[Method]
+    out: str = "eval/results/bench"
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    steps: int = 20_000
+    batch_size: int = 64
+    eval_episodes: int = 50
+    eval_batch_size: int = 10
+    jobs: int = 0  # parallel runs; 0 = the number of cores
+    # fast-path steps between resumable checkpoints (0: one at the end). A run stopped in the middle of
+    # training (a session ending, a preempted cluster job) then resumes from its last checkpoint instead
+    # of starting over, with the same result (the sampler's and LeRobot's RNG states are restored).
+    # DAgger runs always start over.
+    checkpoint_every: int = 0
+    compare_with: Reference | None = None  # rows from another sweep with the same settings
+    # evaluations during training, evenly spaced (20 = every 5%; 1 = the final checkpoint only), each
+    # over `eval_episodes`; a run's score is the mean of the last `score_last` of them (the paper: "the
+    # last three evaluation steps"). Fast-train checkpoints are then written at each evaluation point.
+    eval_points: int = 1
+    score_last: int = 1
+
+    def __post_init__(self) -> None:
+        methods = {m.name for m in self.methods}
+        for bench in self.benchmarks:
+            unknown = set(bench.method_overrides) - methods
+            if unknown:
+                raise ValueError(
+                    f"Benchmark {bench.name}: method_overrides name unknown methods {sorted(unknown)}."
+                )
+        if not 1 <= self.score_last <= self.eval_points:
+            raise ValueError(
+                f"score_last must be between 1 and eval_points={self.eval_points}, got {self.score_last}."
+            )
+
+    @classmethod
+    def load(cls, path: str | Path, out: str | Path | None = None) -> SweepConfig:
+        """The config file's sweep, its benchmark and method pieces resolved (see :func:`compose`);
+        ``out`` (if given) replaces its results folder."""
+        path = Path(path)
+        raw = json.loads(path.read_text())
+        if out is not None:
+            raw["out"] = str(out)
+        raw["benchmarks"] = [Benchmark(**compose(b, path.parent / TASK_PIECES)) for b in raw["benchmarks"]]
+        raw["methods"] = [Method(**compose(m, path.parent / METHOD_PIECES)) for m in raw["methods"]]
+        if raw.get("compare_with") is not None:
+            raw["compare_with"] = Reference(**raw["compare_with"])
+        return cls(**raw)
+
+    def benchmark(self, name: str) -> Benchmark:
+        return next(b for b in self.benchmarks if b.name == name)
+
+    def seeds_of(self, method: Method) -> list[int]:
+        return self.seeds if method.seeds is None else method.seeds
+
+    def method(self, name: str) -> Method:
+        return next(m for m in self.methods if m.name == name)
+
+
+def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:
+    return Path(cfg.out) / "runs" / bench / method / f"seed{seed}"
+
+
+def dataset_name(bench: Benchmark, method: Method) -> str:
+    """One dataset per observation layout: the default one (``agent_pos``, no env overrides) is named
+    after the benchmark, others get the keys and overrides appended."""
+    parts = [] if list(method.observation_keys) == ["agent_pos"] else ["+".join(method.observation_keys)]
+    parts += [f"{k}={json.dumps(v)}" for k, v in sorted(method.env_overrides.items())]
+    return "__".join([bench.name, *parts])
+
+
+def dataset_root(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
+    return Path(cfg.out) / "datasets" / dataset_name(bench, method)
+
+
+def merge(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` applied; nested dicts are merged key by key (base's keys first)."""
+    merged = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def compose(entry: str | dict, pieces: Path, depth: int = 0) -> dict:
+    """A benchmark or method entry of a sweep file with its pieces resolved: a piece's name, a dict that
+    ``use``-s a piece (its other fields change the piece's), or a full definition."""
+    if isinstance(entry, str):
+        entry = {"use": entry}
+    if "use" not in entry:
+        return dict(entry)
+    if depth >= MAX_PIECE_DEPTH:
+        raise ValueError(f"Pieces under {pieces} use each other in a loop (at {entry['use']!r}).")
+    changes = dict(entry)
+    name = changes.pop("use")
+    path = pieces / f"{name}.json"
+    if not path.exists():
+        known = sorted(p.stem for p in pieces.glob("*.json"))
+        raise FileNotFoundError(f"No piece {name!r}: {path} does not exist; pieces there: {known}.")
+    return merge(compose(json.loads(path.read_text()), pieces, depth + 1), changes)

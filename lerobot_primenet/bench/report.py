@@ -1,0 +1,397 @@
+"""A sweep's report: mean ± std over seeds (ddof=1) per benchmark and method from the runs' metrics,
+written as ``results.json`` and ``table.md`` (with the benchmark's headroom), ``returns.png`` and
+``curves.png``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..common.provenance import provenance
+from .config import Benchmark, SweepConfig, run_dir
+from .stats import seed_std
+
+
+def expert_return(name: str) -> float | None:
+    """The return on the card of the shipped expert ``name``, None if there is no such expert."""
+    from ..experts.expert import list_shipped
+
+    shipped = list_shipped()
+    if name not in shipped:
+        return None
+    return json.loads(shipped[name].with_suffix(".json").read_text()).get("eval_return_mean")
+
+
+def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
+    """Mean ± std over seeds per benchmark and method; writes table.md, results.json, returns.png."""
+    table: dict = {}
+    for bench in cfg.benchmarks:
+        reference = expert_return(bench.expert_name) if bench.demonstrator == "shipped" else None
+        for method in cfg.methods:
+            runs = [run_dir(cfg, bench.name, method.name, s) / "metrics.json" for s in cfg.seeds_of(method)]
+            metrics = [json.loads(p.read_text()) for p in runs if p.exists()]
+            if not metrics:
+                continue
+            if bench.driving:
+                table.setdefault(bench.name, {})[method.name] = driving_entry(bench, metrics)
+                continue
+            returns = np.array([m["avg_return"] for m in metrics])
+            std = seed_std(returns)
+            entry = {
+                "seeds": len(metrics),
+                "seed_values": [m.get("seed") for m in metrics],
+                **_commits(metrics),
+                "returns": returns.tolist(),
+                "return_mean": float(returns.mean()),
+                "return_std": std,
+                "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
+                "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+            }
+            if reference:
+                entry["expert_return"] = reference
+                entry["normalized_mean"] = float(returns.mean() / reference)
+                entry["normalized_std"] = None if std is None else std / reference
+            if any("curve" in m for m in metrics):
+                entry["curves"] = {str(m.get("seed")): m["curve"] for m in metrics if "curve" in m}
+            table.setdefault(bench.name, {})[method.name] = entry
+    for bench_name, rows in reference_rows(cfg).items():
+        if bench_name in table:  # beside this sweep's own runs only; "Not run yet" stays true
+            table[bench_name].update(rows)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = provenance(f"python -m lerobot_primenet.bench.sweep --config={cfg_path}", [])
+    (out / "results.json").write_text(json.dumps({**meta, "config": asdict(cfg), "results": table}, indent=2))
+    (out / "table.md").write_text(
+        render_table(cfg, table) + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
+    )
+    plot(
+        table,
+        out / "returns.png",
+        {b.name: "success % (mean over traffic levels)" for b in cfg.benchmarks if b.driving},
+    )
+    if any("curves" in e for rows in table.values() for e in rows.values()):
+        plot_curves(table, out / "curves.png")
+    return table
+
+
+def _commits(metrics: list[dict]) -> dict:
+    commits = sorted({m["commit"] for m in metrics if "commit" in m})
+    return {"commits": commits} if commits else {}
+
+
+SHARED_SETTINGS = ("seeds", "steps", "batch_size", "eval_episodes")
+
+
+def reference_rows(cfg: SweepConfig) -> dict:
+    """``{benchmark: {"<method> (<their folder>)": entry}}`` from ``cfg.compare_with``'s results.json.
+
+    Refuses a sweep whose seeds, steps, batch size, episodes or benchmark definitions differ: its rows
+    would not be comparable with this sweep's."""
+    ref = cfg.compare_with
+    if ref is None:
+        return {}
+    path = Path(ref.results) / "results.json"
+    if not path.exists():
+        raise FileNotFoundError(f"compare_with: {path} does not exist; tabulate that sweep first.")
+    theirs = json.loads(path.read_text())
+    their_cfg = theirs["config"]
+    for key in SHARED_SETTINGS:
+        if their_cfg[key] != getattr(cfg, key):
+            raise ValueError(
+                f"compare_with {ref.results}: its {key} is {their_cfg[key]}, this sweep's is "
+                f"{getattr(cfg, key)}; its rows would not be comparable."
+            )
+    unknown = set(ref.methods) - {m["name"] for m in their_cfg["methods"]}
+    if unknown:
+        raise ValueError(f"compare_with {ref.results}: it has no method(s) {sorted(unknown)}.")
+    their_benches = {b["name"]: b for b in their_cfg["benchmarks"]}
+    label = Path(ref.results).name
+    rows: dict = {}
+    for bench in cfg.benchmarks:
+        if bench.name not in their_benches:
+            continue
+        ours, other = asdict(bench), their_benches[bench.name]
+        differ = sorted(k for k in ours.keys() & other.keys() if ours[k] != other[k])
+        if differ:
+            raise ValueError(f"compare_with {ref.results}: benchmark {bench.name} differs in {differ}.")
+        for method in ref.methods:
+            entry = theirs["results"].get(bench.name, {}).get(method)
+            if entry is not None:
+                rows.setdefault(bench.name, {})[f"{method} ({label})"] = entry
+    return rows
+
+
+def _row_names(cfg: SweepConfig, entries: list[dict]) -> list[str]:
+    """The sweep's own methods, then any rows taken from its ``compare_with`` sweep."""
+    own = [m.name for m in cfg.methods]
+    return own + list(dict.fromkeys(n for e in entries for n in e if n not in own))
+
+
+DRIVING_METRICS = (
+    "pc_success",
+    "pc_timeout",
+    "pc_collision",
+    "pc_off_road",
+    "progress",
+    "red_lights_per_route",
+)
+DRIVING_HEADERS = ("success %", "timeout %", "collision %", "off-road %", "progress %", "red lights / route")
+
+
+def level_metric(level: dict, key: str) -> float:
+    """One NoCrash metric of one traffic level's evaluation. Red lights run per route is derived from the
+    level's total, so results written before that column existed tabulate the same way: success alone does
+    not count them (as in NoCrash), and on this corridor a car that ignores every light can still finish."""
+    if key == "red_lights_per_route":
+        return level["red_light_violations"] / level["n_episodes"]
+    return level[key]
+
+
+def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
+    """Per traffic level: mean ± std over seeds of each NoCrash metric."""
+    entry = {
+        "seeds": len(metrics),
+        "seed_values": [m.get("seed") for m in metrics],
+        **_commits(metrics),
+        "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+    }
+    for level in bench.traffic_levels:
+        for key in DRIVING_METRICS:
+            values = np.array([level_metric(m["levels"][level], key) for m in metrics])
+            entry[f"{level}/{key}"] = {
+                "mean": float(values.mean()),
+                "std": seed_std(values),
+                "values": values.tolist(),
+            }
+    # the plot's single number: success averaged over levels
+    success = np.array(
+        [[level_metric(m["levels"][lv], "pc_success") for lv in bench.traffic_levels] for m in metrics]
+    )
+    entry["returns"] = success.mean(axis=1).tolist()
+    entry["return_mean"] = float(success.mean())
+    entry["return_std"] = seed_std(success.mean(axis=1))
+    return entry
+
+
+def mean_pm_std(mean: float, std: float | None, digits: int = 0) -> str:
+    """``mean ± std``; a single seed shows the mean alone."""
+    return f"{mean:.{digits}f}" if std is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def _driving_cell(stat: dict | None, key: str) -> str:
+    if stat is None:
+        return "–"
+    return f"{stat['mean']:.2f}" if key == "red_lights_per_route" else f"{stat['mean']:.0f}"
+
+
+def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
+    """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road), % route progress and red
+    lights run per route, per traffic level. An entry from an older results.json without a metric shows
+    "–" there."""
+    head = " | ".join(f"{lv} " + " | ".join(DRIVING_HEADERS) for lv in bench.traffic_levels)
+    lines = [
+        f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
+        f"({cfg.steps} steps, batch {cfg.batch_size})",
+        "",
+        f"| method | {head} | train s |",
+        "|---|" + "---|" * len(DRIVING_METRICS) * len(bench.traffic_levels) + "---|",
+    ]
+    for name in _row_names(cfg, [results]):
+        e = results.get(name)
+        if e is None:
+            continue
+        cells = []
+        for lv in bench.traffic_levels:
+            success = e[f"{lv}/pc_success"]
+            cells.append(
+                f"{mean_pm_std(success['mean'], success['std'])} | "
+                + " | ".join(_driving_cell(e.get(f"{lv}/{k}"), k) for k in DRIVING_METRICS[1:])
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def render_table(cfg: SweepConfig, table: dict) -> str:
+    driving = [
+        render_driving_table(cfg, b, table[b.name]) for b in cfg.benchmarks if b.driving and b.name in table
+    ]
+    benches = [b for b in cfg.benchmarks if b.name in table and not b.driving]
+    demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
+    footer = [*_incomplete_note(cfg, table), f"Demonstrators: {demonstrators}.", *_commits_note(table)]
+    if not benches:
+        return "\n".join([*driving, *footer]) + "\n"
+    budget = (
+        f"{cfg.steps} steps"
+        if all(b.epochs is None for b in benches)
+        else "; ".join(
+            f"{b.name} {b.epochs} epochs = {b.steps(cfg.steps, cfg.batch_size)} steps" for b in benches
+        )
+    )
+    score = (
+        f"score = mean of the last {cfg.score_last} of {cfg.eval_points} evaluations during training"
+        if cfg.eval_points > 1
+        else "score = the final checkpoint's"
+    )
+    if cfg.eval_points > 1 and any(m.trainer != "fast_train" for m in cfg.methods):
+        score += f" (DAgger: its final checkpoint over {cfg.score_last * cfg.eval_episodes} episodes)"
+    lines = [
+        f"Returns, mean ± std (ddof=1) over seeds {cfg.seeds}{_extra_seeds(cfg)} ({cfg.eval_episodes} eval episodes per "
+        f"evaluation, {score}; {budget}, batch {cfg.batch_size}; normalised by the expert's return; "
+        "train s = wall time of the training command per run)",
+    ]
+    for start in range(0, len(benches), BENCHMARKS_PER_TABLE):
+        lines += ["", *_returns_table(cfg, table, benches[start : start + BENCHMARKS_PER_TABLE])]
+    lines += ["", *_headroom_table(cfg, table, benches)]
+    return "\n".join([*lines, "", *driving, "", *footer]) + "\n"
+
+
+HEADROOM_ROWS = ("vanilla_bc", "dagger")
+
+
+def _headroom_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
+    """How much room a benchmark leaves for the copycat problem: the demonstrator's return and vanilla
+    BC's share of it and of DAgger's (the paper's BC reaches 26-35% of DAgger on Hopper / HalfCheetah)."""
+    lines = [
+        "| benchmark | demonstrator | its return | BC / expert | BC / DAgger |",
+        "|---|---|---|---|---|",
+    ]
+    for bench in benches:
+        rows = table[bench.name]
+        bc, dagger = (rows.get(name) for name in HEADROOM_ROWS)
+        expert = expert_return(bench.expert_name) if bench.demonstrator == "shipped" else None
+        ratio_expert = f"{bc['return_mean'] / expert:.2f}" if bc and expert else "–"
+        ratio_dagger = f"{bc['return_mean'] / dagger['return_mean']:.2f}" if bc and dagger else "–"
+        name = bench.expert_name if bench.demonstrator == "shipped" else bench.demonstrator
+        shown = f"{expert:.0f}" if expert else "–"
+        lines.append(f"| {bench.name} | {name} | {shown} | {ratio_expert} | {ratio_dagger} |")
+    return lines
+
+
+def _extra_seeds(cfg: SweepConfig) -> str:
+    extra = [f"{m.name} {m.seeds}" for m in cfg.methods if m.seeds is not None and m.seeds != cfg.seeds]
+    return f" ({'; '.join(extra)})" if extra else ""
+
+
+def _commits_note(table: dict) -> list[str]:
+    """The commits this table's runs were trained at (runs made before commits were recorded have none)."""
+    commits = sorted({c for rows in table.values() for e in rows.values() for c in e.get("commits", [])})
+    return [f"Runs trained at commit(s): {', '.join(commits)}."] if commits else []
+
+
+def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
+    """Say which benchmarks and methods have no finished run and which entries average fewer seeds than
+    the sweep names (a sweep still running, or failed runs), so a partial table cannot pass for a full one."""
+    own = {m.name: len(cfg.seeds_of(m)) for m in cfg.methods}
+    partial = sorted(
+        f"{m} on {b} ({e['seeds']} of {own.get(m, len(cfg.seeds))} seeds)"
+        for b, methods in table.items()
+        for m, e in methods.items()
+        if e["seeds"] < own.get(m, len(cfg.seeds))
+    )
+    missing = [b.name for b in cfg.benchmarks if b.name not in table]
+    notes = [f"Not run yet: {', '.join(missing)}."] if missing else []
+    for bench in (b for b in cfg.benchmarks if b.name in table):
+        absent = [m.name for m in cfg.methods if m.name not in table[bench.name]]
+        if absent:
+            notes.append(f"Not run yet on {bench.name}: {', '.join(absent)}.")
+    if partial:
+        notes.append("Incomplete (mean over the finished seeds only): " + "; ".join(partial) + ".")
+    return [*notes, ""] if notes else []
+
+
+BENCHMARKS_PER_TABLE = 2  # wider tables do not read in a README
+
+
+def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
+    """One Markdown table: a row per method, return / normalised return / train s per benchmark."""
+    lines = [
+        "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |",
+        "|---|" + "---|---|---|" * len(benches),
+    ]
+    for name in _row_names(cfg, [table[b.name] for b in benches]):
+        cells = []
+        for bench in benches:
+            e = table[bench.name].get(name)
+            if e is None:
+                cells.append("– | – | –")
+                continue
+            norm = (
+                mean_pm_std(e["normalized_mean"], e["normalized_std"], 2) if "normalized_mean" in e else "–"
+            )
+            cells.append(
+                f"{mean_pm_std(e['return_mean'], e['return_std'])} | {norm} | {e['train_s_mean']:.0f}"
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:
+    """Per benchmark, each method's mean score over seeds (bar, ± std), each seed's (dots) and the
+    demonstrator's return (dashed), when the benchmark has one."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not table:
+        return
+    fig, axes = plt.subplots(1, len(table), figsize=(4.5 * len(table), 3.5), squeeze=False)
+    for ax, (bench, methods) in zip(axes[0], table.items(), strict=True):
+        names = list(methods)
+        ax.bar(
+            names,
+            [methods[n]["return_mean"] for n in names],
+            yerr=[methods[n]["return_std"] or 0.0 for n in names],
+            capsize=3,
+            color="tab:blue",
+        )
+        for index, name in enumerate(names):  # each seed's value
+            seeds = methods[name].get("returns", [])
+            ax.scatter([index] * len(seeds), seeds, s=8, color="black", zorder=3)
+        expert = next((e["expert_return"] for e in methods.values() if "expert_return" in e), None)
+        if expert:
+            ax.axhline(expert, color="black", linestyle="--", linewidth=1, label="demonstrator")
+            ax.legend(fontsize=7, loc="best")
+        ax.set_title(bench)
+        ax.set_ylabel((ylabels or {}).get(bench, "return"))
+        ax.tick_params(axis="x", rotation=60)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_curves(table: dict, path: Path) -> None:
+    """Learning curves: per benchmark, each method's mean return over seeds at every evaluation step
+    (line), each seed's (dots), and the demonstrator's return (dashed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    benches = {b: rows for b, rows in table.items() if any("curves" in e for e in rows.values())}
+    fig, axes = plt.subplots(1, len(benches), figsize=(5 * len(benches), 3.8), squeeze=False)
+    for ax, (bench, rows) in zip(axes[0], benches.items(), strict=True):
+        for index, (name, entry) in enumerate((n, e) for n, e in rows.items() if "curves" in e):
+            color = f"C{index % 10}"
+            curves = list(entry["curves"].values())
+            steps = [p["step"] for p in curves[0]]
+            for curve in curves:
+                ax.scatter(
+                    [p["step"] for p in curve], [p["avg_return"] for p in curve], s=6, color=color, alpha=0.4
+                )
+            complete = [c for c in curves if [p["step"] for p in c] == steps]
+            mean = np.mean([[p["avg_return"] for p in c] for c in complete], axis=0)
+            ax.plot(steps, mean, color=color, label=name)
+        expert = next((e["expert_return"] for e in rows.values() if "expert_return" in e), None)
+        if expert:
+            ax.axhline(expert, color="black", linestyle="--", linewidth=1, label="demonstrator")
+        ax.set_title(bench)
+        ax.set_xlabel("gradient steps")
+        ax.set_ylabel("return")
+    axes[0][-1].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

@@ -1,0 +1,384 @@
+"""One run of a sweep: record the benchmark's demonstrations (once), train one method with one seed,
+evaluate it (at the evaluation points), write ``metrics.json``. Every step resumes after an interruption."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import draccus
+import numpy as np
+from filelock import FileLock
+from tqdm import tqdm
+
+from ..common.provenance import current_commit
+from .config import DEMONSTRATION_TRAFFIC, Benchmark, Method, SweepConfig, dataset_name, dataset_root, run_dir
+
+# EnvConfig fields whose values the config's __post_init__ derives from (or checks against) the others
+DERIVED_ENV_FIELDS = ("features", "features_map", "fps")
+
+
+def prepare_dataset(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
+    """Record the benchmark's demonstrations once per observation layout (same seed, so the same
+    episodes; written to a temporary folder, then moved). Runs started side by side (``--run`` commands
+    of one sweep, a cluster array) take a file lock, so one records while the others wait for it."""
+    root = dataset_root(cfg, bench, method)
+    if root.exists():
+        return root
+    root.parent.mkdir(parents=True, exist_ok=True)
+    with FileLock(root.with_name(root.name + ".lock")):
+        if not root.exists():
+            _record_benchmark(bench, method, root)
+    return root
+
+
+def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
+    from ..datasets import expert_actor, record_dataset
+    from ..tasks import get_task
+
+    tmp = root.with_name(root.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    env_cfg = recording_env_config(bench, method)
+    actor = (
+        None
+        if bench.demonstrator == "random"
+        else expert_actor(get_task(env_cfg).expert(env_cfg, bench.expert_choice))
+    )
+    record_dataset(
+        env_cfg,
+        actor,
+        f"local/{dataset_name(bench, method)}",
+        tmp,
+        bench.frames,
+        seed=0,
+        actor_name=f"shipped:{bench.expert_name}" if bench.demonstrator == "shipped" else bench.demonstrator,
+        action_noise_std=bench.dart_noise_std,
+        action_noise_fraction=bench.dart_noise_fraction,
+    )
+    tmp.rename(root)
+
+
+def recording_env_config(bench: Benchmark, method: Method):
+    """The env config the benchmark's demonstrations are recorded in, in the method's observation layout."""
+    if bench.driving:
+        from ..envs import UrbanDrivingEnv
+
+        return UrbanDrivingEnv(
+            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **method.env_overrides
+        )
+    return mujoco_env_config(bench, method, render_every=25)
+
+
+def mujoco_env_config(bench: Benchmark, method: Method, render_every: int):
+    """The benchmark's ``mujoco_pomdp`` env config in the method's observation layout."""
+    from ..envs import MujocoPOMDPEnv
+
+    return MujocoPOMDPEnv(
+        task=bench.task,
+        pomdp=bench.pomdp,
+        episode_length=bench.episode_length,
+        render_every=render_every,
+        observation_keys=method.observation_keys,
+        **bench.env_options,
+        **method.env_overrides,
+    )
+
+
+def _episode_length(bench: Benchmark) -> dict:
+    return {} if bench.episode_length is None else {"episode_length": bench.episode_length}
+
+
+def run_command(
+    cfg_path: str | Path, bench: str, method: str, seed: int, out: str | Path | None = None
+) -> list[str]:
+    """The command of one run; the run's benchmark, method and seed are its last three flags."""
+    command = [sys.executable, "-m", "lerobot_primenet.bench.sweep", f"--config={cfg_path}"]
+    if out is not None:
+        command.append(f"--out={out}")
+    return [*command, f"--benchmark={bench}", f"--method={method}", f"--seed={seed}"]
+
+
+def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out: Path) -> tuple[Path, float]:
+    """Train the run; returns the checkpoint and the wall time. A run folder whose training stopped after
+    a resumable checkpoint (same run config) resumes from it; any other unfinished folder starts afresh.
+    The wall time of a resumed run adds the time spent up to that checkpoint (work done after it and
+    lost is not counted: it is redone)."""
+    root = prepare_dataset(cfg, bench, method)
+    overrides = {**bench.policy_overrides, **method.overrides, **bench.method_overrides.get(method.name, {})}
+    run_config = {
+        "benchmark": asdict(bench),
+        "method": asdict(method),
+        "seed": seed,
+        "steps": bench.steps(cfg.steps, cfg.batch_size),
+        "batch_size": cfg.batch_size,
+        "eval_episodes": cfg.eval_episodes,
+    }
+    if cfg.eval_points > 1:  # keys absent otherwise, so runs made before they existed still resume
+        run_config.update(eval_points=cfg.eval_points, score_last=cfg.score_last)
+    run_config = json.dumps(run_config, indent=2)
+    resume_from, earlier_s = None, 0.0
+    if method.trainer == "dagger":
+        train, checkpoint = dagger_command(cfg, bench, method, seed, root, overrides, out)
+    elif method.trainer == "fast_train":
+        train, checkpoint = fast_train_command(cfg, bench, method, seed, root, overrides, out)
+        resume_from, earlier_s = resumable_checkpoint(out, run_config)
+    else:
+        raise ValueError(
+            f"Unknown trainer {method.trainer!r} for method {method.name}: fast_train or dagger."
+        )
+    if resume_from is None:
+        shutil.rmtree(out, ignore_errors=True)  # a run that did not finish training: start it over
+        out.mkdir(parents=True)
+        (out / "config.json").write_text(run_config)
+    else:
+        train = resume_command(resume_from, out)
+    start = time.perf_counter()
+    with open(out / "run.log", "a" if resume_from else "w") as log:
+        if resume_from is not None:
+            log.write(f"\n--- resumed from {resume_from.name} (after {earlier_s:.0f} s) ---\n")
+            log.flush()
+        subprocess.run(
+            train,
+            check=True,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
+        )
+    if cfg.eval_points == 1:  # otherwise the evaluation points' checkpoints are kept until evaluated
+        prune_checkpoints(out / "train/checkpoints")
+    return checkpoint, earlier_s + time.perf_counter() - start
+
+
+def resumable_checkpoint(out: Path, run_config: str) -> tuple[Path | None, float]:
+    """The last checkpoint of an interrupted fast_train run in ``out`` (its step folder) and the wall time
+    spent up to it, or (None, 0) when there is none or the folder was made for another run config (then
+    it is started over)."""
+    from ..fast_train import resumable_wall_s
+
+    last = out / "train/checkpoints/last"
+    config = out / "config.json"
+    if not last.exists() or not config.exists() or config.read_text() != run_config:
+        return None, 0.0
+    wall_s = resumable_wall_s(last)
+    return (None, 0.0) if wall_s is None else (last.resolve(), wall_s)
+
+
+def resume_command(checkpoint: Path, out: Path) -> list[str]:
+    """``fast_train --resume=true`` from ``checkpoint``, into the run's own train folder (where the run
+    folder may have moved since: ``--output_dir`` overrides the path saved in the checkpoint)."""
+    return [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.fast_train",
+        f"--config_path={checkpoint / 'pretrained_model/train_config.json'}",
+        "--resume=true",
+        f"--output_dir={out / 'train'}",
+    ]
+
+
+def prune_checkpoints(checkpoints: Path) -> None:
+    """Keep only the checkpoint ``last`` points to: the others only served to resume (each of a stock
+    policy's is ~140 MB with its optimizer state)."""
+    if not (checkpoints / "last").exists():
+        return
+    keep = (checkpoints / "last").resolve()
+    for step_dir in checkpoints.iterdir():
+        if step_dir.is_dir() and not step_dir.is_symlink() and step_dir.resolve() != keep:
+            shutil.rmtree(step_dir)
+
+
+def evaluation_steps(cfg: SweepConfig, bench: Benchmark) -> list[int]:
+    """Training steps at which a fast-train run is evaluated: ``eval_points`` evenly spaced, the last at
+    the end of training."""
+    steps = bench.steps(cfg.steps, cfg.batch_size)
+    if steps % cfg.eval_points:
+        raise ValueError(
+            f"{bench.name}: {steps} steps do not split into eval_points={cfg.eval_points} equal parts."
+        )
+    return [steps * k // cfg.eval_points for k in range(1, cfg.eval_points + 1)]
+
+
+def run_score(evaluations: list[dict], score_last: int) -> float:
+    """A run's score: the mean return of its last ``score_last`` evaluations (in step order)."""
+    if len(evaluations) < score_last:
+        raise ValueError(f"{len(evaluations)} evaluations, fewer than score_last={score_last}.")
+    ordered = sorted(evaluations, key=lambda e: e["step"])
+    return float(np.mean([e["avg_return"] for e in ordered[-score_last:]]))
+
+
+def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> dict:
+    """Train one method on one benchmark with one seed (fast path), evaluate it, write metrics.json.
+
+    A run whose training finished (``trained.json``) but whose evaluation did not is only evaluated;
+    with ``eval_points`` > 1 each evaluated checkpoint is recorded in ``evaluations.json`` (and then
+    deleted, unless it is the last), so an interrupted evaluation resumes where it stopped."""
+    from .evaluate import evaluate_checkpoint, evaluate_suites
+
+    bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
+    out = run_dir(cfg, bench_name, method_name, seed)
+    if (out / "metrics.json").exists():
+        return json.loads((out / "metrics.json").read_text())
+    trained = out / "trained.json"
+    if trained.exists():
+        done = json.loads(trained.read_text())
+        checkpoint, train_s = Path(done["checkpoint"]), done["train_s"]
+    else:
+        commit = current_commit()
+        checkpoint, train_s = train_run(cfg, bench, method, seed, out)
+        done = {"checkpoint": str(checkpoint), "train_s": train_s, "commit": commit}
+        trained.write_text(json.dumps(done, indent=2))
+    provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
+    eval_seed = 100_000 + 1000 * seed
+    if bench.driving:
+        from ..envs import UrbanDrivingEnv
+
+        levels = evaluate_suites(  # the observation layout is read from the checkpoint
+            checkpoint,
+            UrbanDrivingEnv(**_episode_length(bench)),
+            cfg.eval_episodes,
+            cfg.eval_batch_size,
+            eval_seed,
+            bench.traffic_levels,
+        )
+        metrics = {
+            "benchmark": bench_name,
+            "method": method_name,
+            "seed": seed,
+            "train_s": train_s,
+            **provenance_fields,
+            "avg_return": float(np.mean([m["avg_return"] for m in levels.values()])),
+            "pc_success": float(np.mean([m["pc_success"] for m in levels.values()])),
+            "levels": levels,
+        }
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        return metrics
+    env_cfg = mujoco_env_config(bench, method, render_every=0)
+    if cfg.eval_points == 1 or method.trainer == "fast_train":
+        episodes = cfg.eval_episodes
+        points = (
+            [(bench.steps(cfg.steps, cfg.batch_size), checkpoint)]
+            if cfg.eval_points == 1
+            else [(step, step_checkpoint(out, cfg, bench, step)) for step in evaluation_steps(cfg, bench)]
+        )
+    else:  # DAgger keeps only its final checkpoint: it gets the episodes of the last `score_last` points
+        episodes = cfg.eval_episodes * cfg.score_last
+        points = [(bench.steps(cfg.steps, cfg.batch_size), checkpoint)]
+    log_path = out / "evaluations.json"
+    evaluations = json.loads(log_path.read_text()) if log_path.exists() else []
+    for step, path in tqdm(points, desc=f"evaluating {bench_name}/{method_name}/seed{seed}", unit="ckpt"):
+        if any(e["step"] == step for e in evaluations):
+            continue
+        evaluation = evaluate_checkpoint(path, env_cfg, episodes, cfg.eval_batch_size, seed=eval_seed)
+        evaluations.append({"step": step, **evaluation})
+        log_path.write_text(json.dumps(evaluations, indent=2))
+        if step != points[-1][0]:
+            shutil.rmtree(path.parent)  # the step folder; only the last checkpoint is kept
+    last = max(evaluations, key=lambda e: e["step"])
+    score_last = min(cfg.score_last, len(evaluations))
+    metrics = {
+        "benchmark": bench_name,
+        "method": method_name,
+        "seed": seed,
+        "train_s": train_s,
+        **provenance_fields,
+        **last,
+        "avg_return": run_score(evaluations, score_last),
+        "final_return": last["avg_return"],
+        "score_last": score_last,
+        "eval_s": float(sum(e["eval_s"] for e in evaluations)),
+        "curve": [
+            {"step": e["step"], "avg_return": e["avg_return"], "pc_success": e["pc_success"]}
+            for e in sorted(evaluations, key=lambda e: e["step"])
+        ],
+    }
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+def step_checkpoint(out: Path, cfg: SweepConfig, bench: Benchmark, step: int) -> Path:
+    """The pretrained_model folder of a fast-train run's checkpoint at ``step``."""
+    from lerobot.common.train_utils import get_step_checkpoint_dir
+
+    total = bench.steps(cfg.steps, cfg.batch_size)
+    return get_step_checkpoint_dir(out / "train", total, step) / "pretrained_model"
+
+
+def _policy_flags(overrides: dict, prefix: str = "--policy.") -> list[str]:
+    return [f"{prefix}{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in overrides.items()]
+
+
+def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
+    """``lerobot_primenet.fast_train`` (lerobot-train's flags) and where its checkpoint lands. Checkpoints
+    are written at every evaluation point (``eval_points`` > 1) or every ``checkpoint_every`` steps."""
+    steps = bench.steps(cfg.steps, cfg.batch_size)
+    if cfg.eval_points > 1:
+        save_freq = evaluation_steps(cfg, bench)[0]
+    else:
+        save_freq = cfg.checkpoint_every or steps
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.fast_train",
+        f"--policy.type={method.policy_type}",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        f"--dataset.repo_id=local/{dataset_name(bench, method)}",
+        f"--dataset.root={root}",
+        "--dataset.use_imagenet_stats=false",
+        f"--steps={steps}",
+        f"--batch_size={cfg.batch_size}",
+        f"--save_freq={save_freq}",
+        f"--log_freq={max(1, steps // 100)}",
+        f"--seed={seed}",
+        "--wandb.enable=false",
+        f"--output_dir={out / 'train'}",
+        *_policy_flags(overrides),
+    ]
+    return command, out / "train/checkpoints/last/pretrained_model"
+
+
+def env_flags(env_cfg) -> list[str]:
+    """``--env.type=<type>`` and one ``--env.<field>=<value>`` flag per field of ``env_cfg`` that differs
+    from its type's default (the fields its ``__post_init__`` derives are left out)."""
+    ours, default = draccus.encode(env_cfg), draccus.encode(type(env_cfg)())
+    flags = [f"--env.type={env_cfg.type}"]
+    for key, value in ours.items():
+        if key in ("type", *DERIVED_ENV_FIELDS) or value == default.get(key):
+            continue
+        flags.append(f"--env.{key}={value if isinstance(value, str) else json.dumps(value)}")
+    return flags
+
+
+def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
+    """``lerobot_primenet.dagger`` on the benchmark's demonstrations: rounds + 1 training passes that
+    together take the sweep's ``steps``, so DAgger gets the same gradient budget as every offline method.
+    The learner is rolled out in the env the demonstrations were recorded in and labelled by their expert."""
+    rounds = int(method.dagger.get("rounds", 4))
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot_primenet.dagger",
+        f"--dataset_root={root}",
+        f"--repo_id=local/{dataset_name(bench, method)}",
+        f"--output_dir={out / 'train'}",
+        *env_flags(recording_env_config(bench, method)),
+        f"--expert={bench.expert_choice}",
+        f"--policy_type={method.policy_type}",
+        f"--policy_overrides={json.dumps(overrides)}",
+        f"--rounds={rounds}",
+        f"--query_budget={int(method.dagger.get('query_budget', 8000))}",
+        *(
+            [f"--epochs_per_pass={bench.epochs // (rounds + 1)}"]
+            if bench.epochs is not None
+            else [f"--steps_per_round={cfg.steps // (rounds + 1)}"]
+        ),
+        f"--batch_size={cfg.batch_size}",
+        f"--seed={seed}",
+    ]
+    return command, out / "train/pretrained_model"
