@@ -71,3 +71,13 @@ def fast_train_in_process(repo_id: str, root, policy_config, output_dir, steps: 
         wandb=WandBConfig(enable=False),
     )
     return train_fast(cfg)
+
+
+def record_driving(root, repo_id: str, frames: int, episode_length: int, **noise):
+    """A small driving recording by the rule-based expert (mixed traffic), as the benchmarks record it."""
+    from lerobot_primenet.datasets import expert_actor, record_dataset
+    from lerobot_primenet.envs import UrbanDrivingEnv
+    from lerobot_primenet.experts.driving import DrivingExpert
+
+    env_cfg = UrbanDrivingEnv(traffic="mixed", episode_length=episode_length)
+    return record_dataset(env_cfg, expert_actor(DrivingExpert()), repo_id, root, frames, seed=0, **noise)

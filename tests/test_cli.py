@@ -218,17 +218,13 @@ def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_ev
     """PrimeNet with the small-CNN image backbone on a tiny recorded driving dataset (7-frame history
     of grayscale frames), then one short `lerobot-eval` episode in the `urban_driving` env type."""
     pytest.importorskip("highway_env")
-    from lerobot_primenet.datasets import expert_actor, record_dataset
-    from lerobot_primenet.envs import UrbanDrivingEnv
-    from lerobot_primenet.experts.driving import DrivingExpert
+    from primenet_test_utils import record_driving
 
-    record_dataset(
-        UrbanDrivingEnv(traffic="mixed", episode_length=40),
-        expert_actor(DrivingExpert()),
-        "test/drive",
+    record_driving(
         tmp_path / "dataset",
+        "test/drive",
         80,
-        seed=0,
+        episode_length=40,
         action_noise_std=0.4,
         action_noise_fraction=0.1,
     )
