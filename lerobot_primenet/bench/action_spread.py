@@ -9,8 +9,8 @@ constant policy, about 1 varies as much as the demonstrator.
 
     python eval/action_spread.py --config=configs/bench_driving.json --methods='[palr, vanilla_bc, primenet]'
 
-Only finished runs whose checkpoint is on this machine are reported (checkpoints are not committed);
-the table says which seeds those are.
+Only finished runs whose checkpoint exists under the sweep's folder are reported (checkpoints are not
+committed); the table says which seeds those are.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> str:
     runs = [(b, m, s) for b in benches for m in methods for s in cfg.seeds]
     results: dict = {}
     lines = [
-        f"Action spread of `{args.config}`'s checkpoints on this machine: std of the policy's actions over "
+        f"Action spread of `{args.config}`'s available checkpoints: std of the policy's actions over "
         f"{args.samples} demonstration windows / std of the demonstrated actions, per action dimension "
         "(0 = a constant policy)",
         "",

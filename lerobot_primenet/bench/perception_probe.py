@@ -36,7 +36,6 @@ from ..envs.urban_driving_spec import IMAGE_KEY, PRIVILEGED_FEATURES
 from ..fast_data import InMemoryWindows
 from ..tasks.urban_driving import EXPERT_STATE_KEY
 
-STATE_KEY = EXPERT_STATE_KEY
 # target name -> index into expert.state (None: the previous action, from the action column)
 TARGETS = {
     "speed": PRIVILEGED_FEATURES.index("speed"),
@@ -65,7 +64,7 @@ class ProbeConfig:
 def targets_of(windows: InMemoryWindows) -> dict[str, torch.Tensor]:
     """Per frame: each target's value and whether it exists (the first frame of an episode has no
     previous action)."""
-    state, action = windows.columns[STATE_KEY], windows.columns["action"]
+    state, action = windows.columns[EXPERT_STATE_KEY], windows.columns["action"]
     episode = windows.columns["episode_index"].view(-1)
     first = torch.ones_like(episode, dtype=torch.bool)
     first[1:] = episode[1:] != episode[:-1]
@@ -114,9 +113,9 @@ def probe_input(
 def run_probe(cfg: ProbeConfig) -> dict:
     """R² per input (``stack``, ``single_frame``) and target on the held-out episodes of the recording."""
     dataset = LeRobotDataset(cfg.repo_id, root=cfg.dataset_root)
-    if STATE_KEY not in dataset.meta.features or IMAGE_KEY not in dataset.meta.features:
+    if EXPERT_STATE_KEY not in dataset.meta.features or IMAGE_KEY not in dataset.meta.features:
         raise ValueError(
-            f"{cfg.dataset_root} needs {IMAGE_KEY!r} and {STATE_KEY!r}: record it in urban_driving."
+            f"{cfg.dataset_root} needs {IMAGE_KEY!r} and {EXPERT_STATE_KEY!r}: record it in urban_driving."
         )
     fps = dataset.meta.fps
     windows = InMemoryWindows(dataset, {IMAGE_KEY: [i / fps for i in range(1 - cfg.history, 1)]})
