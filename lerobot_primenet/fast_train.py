@@ -3,15 +3,17 @@
     python -m lerobot_primenet.fast_train --policy.type=primenet --dataset.repo_id=local/hopper \\
         --dataset.root=data/hopper --steps=20000 --batch_size=64 --output_dir=outputs/fast --policy.push_to_hub=false
 
-It takes exactly ``lerobot-train``'s flags (the same ``TrainPipelineConfig``) and uses the same pieces --
+It takes ``lerobot-train``'s flags (a ``TrainPipelineConfig`` subclass, :class:`FastTrainConfig`, which
+adds ``--early_stopping.*``) and uses the same pieces --
 ``make_dataset`` (delta timestamps, ImageNet stats), ``make_policy``, ``make_pre_post_processors``,
 ``make_optimizer_and_scheduler`` (the policy's presets), gradient clipping, ``save_checkpoint`` -- so
 its checkpoints load in ``lerobot-eval --policy.path`` (and resume in ``lerobot-train``). Only the data
 loading differs: :class:`~lerobot_primenet.fast_data.InMemoryWindows` gathers a batch's windows in one
 indexing operation instead of building samples one by one, in the order of an
 :class:`~lerobot_primenet.fast_data.EpochSampler` (every frame once per epoch, like lerobot-train's
-shuffling loader). No evaluation during training; evaluate the
-checkpoint afterwards. Single process, no accelerate.
+shuffling loader). No evaluation in an env during training (evaluate the checkpoints afterwards); with
+``--early_stopping.validation_root`` the loss on held-out demonstrations is tracked and training stops
+when it no longer improves (:mod:`lerobot_primenet.early_stopping`). Single process, no accelerate.
 
 A stopped run resumes like ``lerobot-train``'s, from its last checkpoint::
 
@@ -30,7 +32,10 @@ import csv
 import json
 import logging
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import draccus
 
 import torch
 from lerobot.common.train_utils import (
@@ -49,19 +54,42 @@ from lerobot.utils.import_utils import register_third_party_plugins
 from lerobot.utils.random_utils import set_seed
 from safetensors.torch import load_file, save_file
 
+from .early_stopping import EarlyStopping, EarlyStoppingConfig, ready_for_validation, validation_loss
 from .fast_data import EpochSampler, InMemoryWindows
-from .training import optimization_steps
+from .training import open_training_dataset, optimization_steps
 
 # files fast_train adds to a checkpoint's training_state/: the batch sampler's state, and the wall time so far
 FAST_TRAIN_STATE = "fast_train_state.json"
 SAMPLER_RNG_STATE = "fast_train_sampler_rng.safetensors"
 
 
-def train_fast(cfg: TrainPipelineConfig) -> dict:
+@dataclass
+class FastTrainConfig(TrainPipelineConfig):
+    """``lerobot-train``'s config plus ``--early_stopping.*`` (see :mod:`lerobot_primenet.early_stopping`):
+    with a held-out dataset, training stops once its loss no longer improves; ``--steps`` is the cap.
+
+    A checkpoint's ``train_config.json`` holds ``lerobot-train``'s fields only (so it loads as a
+    ``TrainPipelineConfig``, for ``lerobot-train`` and the hub tools); the early-stopping settings and
+    the rule's state go to its ``training_state/`` with the sampler's, and a resumed run reads them there.
+    """
+
+    early_stopping: EarlyStoppingConfig = field(default_factory=EarlyStoppingConfig)
+
+    def _save_pretrained(self, save_directory: Path) -> None:
+        from lerobot.configs.train import TRAIN_CONFIG_NAME
+
+        encoded = draccus.encode(self)
+        encoded.pop("early_stopping")
+        (save_directory / TRAIN_CONFIG_NAME).write_text(json.dumps(encoded, indent=4))
+
+
+def train_fast(cfg: FastTrainConfig) -> dict:
     """Train ``cfg.policy`` on ``cfg.dataset`` for ``cfg.steps`` steps (from the checkpoint's step when
-    ``cfg.resume``); returns timing and final losses. ``wall_s`` counts every segment of a resumed run."""
+    ``cfg.resume``), or until early stopping stops it; returns timing and final losses. ``wall_s`` counts
+    every segment of a resumed run."""
     process_start = time.perf_counter()
     cfg.validate()
+    early = getattr(cfg, "early_stopping", None) or EarlyStoppingConfig()  # a TrainPipelineConfig: off
     if cfg.env is not None:
         logging.warning("fast_train does not evaluate during training; --env is ignored.")
     set_seed(cfg.seed)
@@ -82,23 +110,44 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
     cfg.output_dir.mkdir(parents=True, exist_ok=True)
     log_path = cfg.output_dir / "train_log.csv"
     done, rows, earlier_s = 0, [], 0.0
+    stopping = EarlyStopping(early.patience, early.min_delta)
     if cfg.resume:
         done, optimizer, scheduler = load_training_state(cfg.checkpoint_path, optimizer, scheduler)
-        earlier_s = load_fast_train_state(cfg.checkpoint_path / TRAINING_STATE_DIR, sampler)
+        earlier_s, saved_stopping = load_fast_train_state(cfg.checkpoint_path / TRAINING_STATE_DIR, sampler)
+        if saved_stopping is not None:
+            early = draccus.decode(EarlyStoppingConfig, saved_stopping["config"])
+            stopping = EarlyStopping(early.patience, early.min_delta)
+            stopping.load_state_dict(saved_stopping["state"])
         rows = [row for row in read_log(log_path) if row["step"] <= done]  # drop steps done after it
-        if done >= cfg.steps:
+        if done >= cfg.steps or stopping.stopped:
             raise ValueError(f"Nothing to resume: the checkpoint is at step {done} of --steps={cfg.steps}.")
+    early.check()
+    held_out = None
+    if early.enabled:
+        held_out = InMemoryWindows(
+            open_training_dataset(
+                early.validation_repo_id, early.validation_root, cfg.policy
+            ),
+            dataset.delta_timestamps,
+        )
     start, info, step, loss = time.perf_counter(), {}, done, None
     steps = optimization_steps(
         policy, preprocessor, windows, sampler, optimizer, scheduler, clip, done + 1, cfg.steps, "fast_train"
     )
     for step, loss, info, last in steps:
-        if step % cfg.log_freq == 0 or last:
+        validated = {}
+        if held_out is not None and step % early.every == 0 and ready_for_validation(policy):
+            validated["val_loss"] = validation_loss(
+                policy, preprocessor, held_out, cfg.batch_size, early.seed
+            )
+            last = stopping.observe(step, validated["val_loss"]) or last
+        if step % cfg.log_freq == 0 or last or validated:
             rows.append(
                 {
                     "step": step,
                     "loss": loss.item(),
                     **(info or {}),
+                    **validated,
                     "time_s": earlier_s + time.perf_counter() - start,
                 }
             )
@@ -109,8 +158,15 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
                 checkpoint_dir, step, cfg, policy, optimizer, scheduler, preprocessor, postprocessor
             )
             wall_s = earlier_s + time.perf_counter() - process_start
-            save_fast_train_state(checkpoint_dir / TRAINING_STATE_DIR, sampler, wall_s)
+            save_fast_train_state(
+                checkpoint_dir / TRAINING_STATE_DIR,
+                sampler,
+                wall_s,
+                (early, stopping) if early.enabled else None,
+            )
             update_last_checkpoint(checkpoint_dir)
+        if last:
+            break
     seconds = time.perf_counter() - start
     return {
         "steps": step,
@@ -120,19 +176,35 @@ def train_fast(cfg: TrainPipelineConfig) -> dict:
         "samples_per_s": (step - done) * cfg.batch_size / seconds,
         "final_loss": loss.item(),
         **(info or {}),
+        **(
+            {"stopped_early": stopping.stopped, "best_step": stopping.best_step, "best_val_loss": stopping.best}
+            if early.enabled
+            else {}
+        ),
     }
 
 
-def save_fast_train_state(training_state_dir: Path, sampler: EpochSampler, wall_s: float) -> None:
+def save_fast_train_state(
+    training_state_dir: Path,
+    sampler: EpochSampler,
+    wall_s: float,
+    early_stopping: tuple[EarlyStoppingConfig, EarlyStopping] | None = None,
+) -> None:
     """What a checkpoint needs beyond LeRobot's training state to resume exactly: the batch sampler's
-    state (LeRobot saves only the global RNGs) and the wall time spent so far."""
+    state (LeRobot saves only the global RNGs), the wall time spent so far, and early stopping's settings
+    and state when it is on."""
     save_file(sampler.state_dict(), training_state_dir / SAMPLER_RNG_STATE)
-    (training_state_dir / FAST_TRAIN_STATE).write_text(json.dumps({"wall_s": wall_s}, indent=2))
+    state: dict = {"wall_s": wall_s}
+    if early_stopping is not None:
+        config, rule = early_stopping
+        state["early_stopping"] = {"config": draccus.encode(config), "state": rule.state_dict()}
+    (training_state_dir / FAST_TRAIN_STATE).write_text(json.dumps(state, indent=2))
 
 
-def load_fast_train_state(training_state_dir: Path, sampler: EpochSampler) -> float:
-    """Restore the sampler to the checkpoint's state; returns the wall time spent before it. A checkpoint
-    written by ``lerobot-train`` lacks these files: resuming it here is refused rather than guessed."""
+def load_fast_train_state(training_state_dir: Path, sampler: EpochSampler) -> tuple[float, dict | None]:
+    """Restore the sampler to the checkpoint's state; returns the wall time spent before it and early
+    stopping's saved settings and state (None when it was off). A checkpoint written by ``lerobot-train``
+    lacks these files: resuming it here is refused rather than guessed."""
     rng_path = training_state_dir / SAMPLER_RNG_STATE
     if not rng_path.exists():
         raise FileNotFoundError(
@@ -140,7 +212,8 @@ def load_fast_train_state(training_state_dir: Path, sampler: EpochSampler) -> fl
             "(resume a lerobot-train checkpoint with lerobot-train --resume=true)."
         )
     sampler.load_state_dict(load_file(rng_path))
-    return resumable_wall_s(training_state_dir.parent)
+    state = json.loads((training_state_dir / FAST_TRAIN_STATE).read_text())
+    return state["wall_s"], state.get("early_stopping")
 
 
 def resumable_wall_s(checkpoint_dir: Path) -> float | None:
@@ -170,7 +243,7 @@ def write_log(path: Path, rows: list[dict]) -> None:
 
 
 @parser.wrap()
-def main(cfg: TrainPipelineConfig) -> dict:
+def main(cfg: FastTrainConfig) -> dict:
     result = train_fast(cfg)
     print(result)
     return result

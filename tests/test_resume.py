@@ -162,5 +162,5 @@ def test_checkpoint_every_sets_the_save_frequency(tmp_path, every, expected):
 
     bench, method = Benchmark(name="b"), Method(name="bc", policy_type="bc")
     cfg = SweepConfig(benchmarks=[bench], methods=[method], steps=4, checkpoint_every=every)
-    command, _ = fast_train_command(cfg, bench, method, 0, tmp_path, {}, tmp_path)
+    command, _ = fast_train_command(cfg, bench, method, 0, tmp_path, {}, tmp_path, steps=4)
     assert expected in command

@@ -11,8 +11,9 @@ file). ``{"use": "<piece>", <field>: <value>, ...}`` takes a piece and changes s
 fields (``overrides``, ``policy_overrides``, ``env_options`` ...) are merged key by key. A piece may
 itself ``use`` another, and a full definition without ``use`` is accepted too.
 ``"compare_with": {"results": "eval/results/bench_mujoco", "methods": ["vanilla_bc", "primenet"]}`` adds
-those methods' rows from another sweep's ``results.json`` to the table (checked to share the benchmarks,
-seeds, steps, batch size and episodes), so a sweep of stock policies is read beside the plugin's methods.
+those methods' rows from another sweep's ``results.json`` to the table (checked to share the benchmarks'
+data and evaluation, the seeds, steps, batch size and episodes; not the plugin's training flags), so a
+sweep of stock policies is read beside the plugin's methods.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ MAX_PIECE_DEPTH = 8
 
 # driving demonstrations (and DAgger's rollouts) draw one traffic level per route
 DEMONSTRATION_TRAFFIC = "mixed"
+BUDGETS = ("steps", "equal_compute", "converged")
+# held-out demonstrations (a "converged" budget's early stopping) are recorded with this seed
+VALIDATION_SEED = 1
 
 
 @dataclass
@@ -95,11 +99,42 @@ class Method:
     dagger: dict = field(default_factory=dict)
     # seeds of this method; None = the sweep's (a key pair of methods can get more seeds than the rest)
     seeds: list[int] | None = None
+    # How long the method trains (fast_train only):
+    # "steps": the benchmark's gradient steps at the sweep's batch size, the same for every method;
+    # "equal_compute": the training seconds of `compute_reference`'s runs on the benchmark (the mean of
+    #   their recorded train_s, from this sweep's runs or `compare_with`'s), turned into steps by timing
+    #   CALIBRATION_STEPS of this method first (see lerobot_primenet.bench.budget);
+    # "converged": until the loss on held-out demonstrations stops improving: `early_stopping` holds
+    #   EarlyStoppingConfig fields plus "max_steps" (the cap, default the benchmark's steps) and
+    #   "validation_frames" (recorded with another seed; default a tenth of the benchmark's frames).
+    budget: str = "steps"
+    compute_reference: str = "primenet"
+    early_stopping: dict = field(default_factory=dict)
+    # {policy setting: why}: where a stock LeRobot policy's `overrides` differ from its LeRobot preset
+    # (tests/test_stock_presets.py holds every other override to the preset's value)
+    deviations: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.env_overrides and self.trainer == "dagger":
             # DAgger's learner rolls out in an env built from its own flags, not from these overrides
             raise ValueError(f"Method {self.name}: env_overrides are not supported with the dagger trainer.")
+        if self.budget not in BUDGETS:
+            raise ValueError(f"Method {self.name}: unknown budget {self.budget!r}; one of {list(BUDGETS)}.")
+        if self.budget != "steps" and self.trainer != "fast_train":
+            raise ValueError(f"Method {self.name}: budget {self.budget!r} needs the fast_train trainer.")
+        if self.early_stopping and self.budget != "converged":
+            raise ValueError(f"Method {self.name}: early_stopping is set but the budget is {self.budget!r}.")
+
+    def max_steps(self, bench_steps: int) -> int:
+        """The step cap of a "converged" run (the planned steps of any other)."""
+        return int(self.early_stopping.get("max_steps", bench_steps))
+
+    def validation_frames(self, bench_frames: int) -> int:
+        return int(self.early_stopping.get("validation_frames", max(1, bench_frames // 10)))
+
+    def early_stopping_flags(self) -> dict:
+        """The ``--early_stopping.*`` settings given to fast_train (the sweep adds the dataset's path)."""
+        return {k: v for k, v in self.early_stopping.items() if k not in ("max_steps", "validation_frames")}
 
 
 @dataclass
@@ -182,8 +217,11 @@ def dataset_name(bench: Benchmark, method: Method) -> str:
     return "__".join([bench.name, *parts])
 
 
-def dataset_root(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
-    return Path(cfg.out) / "datasets" / dataset_name(bench, method)
+def dataset_root(cfg: SweepConfig, bench: Benchmark, method: Method, split: str = "train") -> Path:
+    """Where a benchmark's demonstrations in the method's layout live; ``split="validation"``: the
+    held-out demonstrations of a "converged" budget."""
+    name = dataset_name(bench, method)
+    return Path(cfg.out) / "datasets" / (name if split == "train" else f"{name}__{split}")
 
 
 def merge(base: dict, changes: dict) -> dict:

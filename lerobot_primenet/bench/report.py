@@ -83,6 +83,9 @@ def _commits(metrics: list[dict]) -> dict:
 
 
 SHARED_SETTINGS = ("seeds", "steps", "batch_size", "eval_episodes")
+# benchmark fields that set how methods train, not the data or the evaluation: a sweep of stock policies
+# leaves out the plugin's protocol flags and its baselines' settings
+TRAINING_FIELDS = ("policy_overrides", "method_overrides")
 
 
 def reference_rows(cfg: SweepConfig) -> dict:
@@ -114,7 +117,8 @@ def reference_rows(cfg: SweepConfig) -> dict:
         if bench.name not in their_benches:
             continue
         ours, other = asdict(bench), their_benches[bench.name]
-        differ = sorted(k for k in ours.keys() & other.keys() if ours[k] != other[k])
+        shared = (ours.keys() & other.keys()) - set(TRAINING_FIELDS)
+        differ = sorted(k for k in shared if ours[k] != other[k])
         if differ:
             raise ValueError(f"compare_with {ref.results}: benchmark {bench.name} differs in {differ}.")
         for method in ref.methods:

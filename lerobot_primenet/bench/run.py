@@ -9,7 +9,7 @@ import shutil
 import subprocess
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import draccus
@@ -18,27 +18,42 @@ from filelock import FileLock
 from tqdm import tqdm
 
 from ..common.provenance import current_commit
-from .config import DEMONSTRATION_TRAFFIC, Benchmark, Method, SweepConfig, dataset_name, dataset_root, run_dir
+from .budget import CALIBRATION_STEPS, reference_train_s, seconds_per_step, steps_for_seconds
+from .config import (
+    DEMONSTRATION_TRAFFIC,
+    VALIDATION_SEED,
+    Benchmark,
+    Method,
+    SweepConfig,
+    dataset_name,
+    dataset_root,
+    run_dir,
+)
 
 # EnvConfig fields whose values the config's __post_init__ derives from (or checks against) the others
 DERIVED_ENV_FIELDS = ("features", "features_map", "fps")
 
 
-def prepare_dataset(cfg: SweepConfig, bench: Benchmark, method: Method) -> Path:
+def prepare_dataset(cfg: SweepConfig, bench: Benchmark, method: Method, split: str = "train") -> Path:
     """Record the benchmark's demonstrations once per observation layout (same seed, so the same
     episodes; written to a temporary folder, then moved). Runs started side by side (``--run`` commands
-    of one sweep, a cluster array) take a file lock, so one records while the others wait for it."""
-    root = dataset_root(cfg, bench, method)
+    of one sweep, a cluster array) take a file lock, so one records while the others wait for it.
+    ``split="validation"``: the held-out demonstrations of a "converged" budget (another seed)."""
+    root = dataset_root(cfg, bench, method, split)
     if root.exists():
         return root
     root.parent.mkdir(parents=True, exist_ok=True)
     with FileLock(root.with_name(root.name + ".lock")):
         if not root.exists():
-            _record_benchmark(bench, method, root)
+            if split == "train":
+                _record_benchmark(bench, method, root, bench.frames, seed=0)
+            else:
+                frames = method.validation_frames(bench.frames)
+                _record_benchmark(bench, method, root, frames, seed=VALIDATION_SEED)
     return root
 
 
-def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
+def _record_benchmark(bench: Benchmark, method: Method, root: Path, frames: int, seed: int) -> None:
     from ..datasets import expert_actor, record_dataset
     from ..tasks import get_task
 
@@ -55,8 +70,8 @@ def _record_benchmark(bench: Benchmark, method: Method, root: Path) -> None:
         actor,
         f"local/{dataset_name(bench, method)}",
         tmp,
-        bench.frames,
-        seed=0,
+        frames,
+        seed=seed,
         actor_name=f"shipped:{bench.expert_name}" if bench.demonstrator == "shipped" else bench.demonstrator,
         action_noise_std=bench.dart_noise_std,
         action_noise_fraction=bench.dart_noise_fraction,
@@ -111,22 +126,33 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
     lost is not counted: it is redone)."""
     root = prepare_dataset(cfg, bench, method)
     overrides = {**bench.policy_overrides, **method.overrides, **bench.method_overrides.get(method.name, {})}
+    steps, budget = planned_steps(cfg, bench, method, seed, out, root, overrides)
     run_config = {
         "benchmark": asdict(bench),
         "method": asdict(method),
         "seed": seed,
-        "steps": bench.steps(cfg.steps, cfg.batch_size),
+        "steps": steps,
         "batch_size": cfg.batch_size,
         "eval_episodes": cfg.eval_episodes,
     }
     if cfg.eval_points > 1:  # keys absent otherwise, so runs made before they existed still resume
         run_config.update(eval_points=cfg.eval_points, score_last=cfg.score_last)
+    if budget is not None:
+        run_config["budget"] = budget
     run_config = json.dumps(run_config, indent=2)
     resume_from, earlier_s = None, 0.0
     if method.trainer == "dagger":
         train, checkpoint = dagger_command(cfg, bench, method, seed, root, overrides, out)
     elif method.trainer == "fast_train":
-        train, checkpoint = fast_train_command(cfg, bench, method, seed, root, overrides, out)
+        flags = {}
+        if method.budget == "converged":
+            validation = prepare_dataset(cfg, bench, method, "validation")
+            flags = {
+                "validation_root": str(validation),
+                "validation_repo_id": f"local/{validation.name}",
+                **method.early_stopping_flags(),
+            }
+        train, checkpoint = fast_train_command(cfg, bench, method, seed, root, overrides, out, steps, flags)
         resume_from, earlier_s = resumable_checkpoint(out, run_config)
     else:
         raise ValueError(
@@ -150,9 +176,53 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
             stderr=subprocess.STDOUT,
             env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
         )
-    if cfg.eval_points == 1:  # otherwise the evaluation points' checkpoints are kept until evaluated
+    if cfg.eval_points == 1 or method.budget == "converged":  # else kept until evaluated
         prune_checkpoints(out / "train/checkpoints")
     return checkpoint, earlier_s + time.perf_counter() - start
+
+
+def planned_steps(cfg, bench, method, seed, out, root, overrides) -> tuple[int, dict | None]:
+    """The run's training steps (a "converged" run's cap) and, for an "equal_compute" budget, how they
+    were set (kept in the run's config.json, so a resumed run does not time itself again)."""
+    bench_steps = bench.steps(cfg.steps, cfg.batch_size)
+    if method.budget == "steps":
+        return bench_steps, None
+    if method.budget == "converged":
+        return method.max_steps(bench_steps), None
+    saved = out / "config.json"
+    if saved.exists():
+        earlier = json.loads(saved.read_text())
+        if earlier.get("method") == asdict(method) and "budget" in earlier:
+            return earlier["steps"], earlier["budget"]
+    folders = [Path(cfg.out), *([Path(cfg.compare_with.results)] if cfg.compare_with else [])]
+    budget_s, seconds, folder = reference_train_s(folders, bench.name, method.compute_reference)
+    rate = time_steps(cfg, bench, method, seed, root, overrides, out.with_name(out.name + ".timing"))
+    budget = {
+        "reference": method.compute_reference,
+        "reference_results": str(folder),
+        "reference_train_s": seconds,
+        "budget_s": budget_s,
+        "calibration_steps": CALIBRATION_STEPS,
+        "s_per_step": rate,
+    }
+    return steps_for_seconds(budget_s, rate, cfg.eval_points), budget
+
+
+def time_steps(cfg, bench, method, seed, root, overrides, timing: Path) -> float:
+    """Seconds per training step of the method on the benchmark's data, from a short run in ``timing``
+    (deleted afterwards)."""
+    from ..fast_train import read_log
+
+    shutil.rmtree(timing, ignore_errors=True)
+    untimed = replace(cfg, eval_points=1, checkpoint_every=0)
+    command, _ = fast_train_command(untimed, bench, method, seed, root, overrides, timing, CALIBRATION_STEPS)
+    command.append("--save_checkpoint=false")
+    subprocess.run(
+        command, check=True, capture_output=True, env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"}
+    )
+    rate = seconds_per_step(read_log(timing / "train/train_log.csv"))
+    shutil.rmtree(timing)
+    return rate
 
 
 def resumable_checkpoint(out: Path, run_config: str) -> tuple[Path | None, float]:
@@ -193,15 +263,12 @@ def prune_checkpoints(checkpoints: Path) -> None:
             shutil.rmtree(step_dir)
 
 
-def evaluation_steps(cfg: SweepConfig, bench: Benchmark) -> list[int]:
-    """Training steps at which a fast-train run is evaluated: ``eval_points`` evenly spaced, the last at
-    the end of training."""
-    steps = bench.steps(cfg.steps, cfg.batch_size)
-    if steps % cfg.eval_points:
-        raise ValueError(
-            f"{bench.name}: {steps} steps do not split into eval_points={cfg.eval_points} equal parts."
-        )
-    return [steps * k // cfg.eval_points for k in range(1, cfg.eval_points + 1)]
+def evaluation_steps(steps: int, eval_points: int) -> list[int]:
+    """Training steps at which a fast-train run of ``steps`` steps is evaluated: ``eval_points`` evenly
+    spaced, the last at the end of training."""
+    if steps % eval_points:
+        raise ValueError(f"{steps} steps do not split into eval_points={eval_points} equal parts.")
+    return [steps * k // eval_points for k in range(1, eval_points + 1)]
 
 
 def run_score(evaluations: list[dict], score_last: int) -> float:
@@ -232,7 +299,10 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         commit = current_commit()
         checkpoint, train_s = train_run(cfg, bench, method, seed, out)
         done = {"checkpoint": str(checkpoint), "train_s": train_s, "commit": commit}
+        if method.budget != "steps":  # where training ended (a "converged" run: where it stopped)
+            done["steps"] = trained_steps(out)
         trained.write_text(json.dumps(done, indent=2))
+    steps = done.get("steps", bench.steps(cfg.steps, cfg.batch_size))
     provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
     eval_seed = 100_000 + 1000 * seed
     if bench.driving:
@@ -259,16 +329,16 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         return metrics
     env_cfg = mujoco_env_config(bench, method, render_every=0)
-    if cfg.eval_points == 1 or method.trainer == "fast_train":
+    if cfg.eval_points == 1 or (method.trainer == "fast_train" and method.budget != "converged"):
         episodes = cfg.eval_episodes
         points = (
-            [(bench.steps(cfg.steps, cfg.batch_size), checkpoint)]
+            [(steps, checkpoint)]
             if cfg.eval_points == 1
-            else [(step, step_checkpoint(out, cfg, bench, step)) for step in evaluation_steps(cfg, bench)]
+            else [(step, step_checkpoint(out, steps, step)) for step in evaluation_steps(steps, cfg.eval_points)]
         )
-    else:  # DAgger keeps only its final checkpoint: it gets the episodes of the last `score_last` points
+    else:  # DAgger and a converged run have their final checkpoint only: the last `score_last` points' episodes
         episodes = cfg.eval_episodes * cfg.score_last
-        points = [(bench.steps(cfg.steps, cfg.batch_size), checkpoint)]
+        points = [(steps, checkpoint)]
     log_path = out / "evaluations.json"
     evaluations = json.loads(log_path.read_text()) if log_path.exists() else []
     for step, path in tqdm(points, desc=f"evaluating {bench_name}/{method_name}/seed{seed}", unit="ckpt"):
@@ -296,16 +366,38 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             {"step": e["step"], "avg_return": e["avg_return"], "pc_success": e["pc_success"]}
             for e in sorted(evaluations, key=lambda e: e["step"])
         ],
+        **training_record(out, method),
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
 
 
-def step_checkpoint(out: Path, cfg: SweepConfig, bench: Benchmark, step: int) -> Path:
-    """The pretrained_model folder of a fast-train run's checkpoint at ``step``."""
+def trained_steps(out: Path) -> int:
+    """The step of a fast-train run's last checkpoint."""
+    return int((out / "train/checkpoints/last").resolve().name)
+
+
+def training_record(out: Path, method: Method) -> dict:
+    """What a run's metrics keep of how it trained beyond the steps: an equal-compute run's budget, a
+    converged run's held-out loss curve and its best step."""
+    record: dict = {}
+    if method.budget == "equal_compute":
+        record["budget"] = json.loads((out / "config.json").read_text())["budget"]
+    if method.budget == "converged":
+        from lerobot.utils.constants import TRAINING_STATE_DIR
+
+        from ..fast_train import FAST_TRAIN_STATE
+
+        state = out / "train/checkpoints/last" / TRAINING_STATE_DIR / FAST_TRAIN_STATE
+        rule = json.loads(state.read_text())["early_stopping"]["state"]
+        record.update(validation_curve=rule["history"], best_step=rule["best_step"])
+    return record
+
+
+def step_checkpoint(out: Path, total: int, step: int) -> Path:
+    """The pretrained_model folder of a fast-train run's checkpoint at ``step`` (of ``total``)."""
     from lerobot.common.train_utils import get_step_checkpoint_dir
 
-    total = bench.steps(cfg.steps, cfg.batch_size)
     return get_step_checkpoint_dir(out / "train", total, step) / "pretrained_model"
 
 
@@ -313,12 +405,15 @@ def _policy_flags(overrides: dict, prefix: str = "--policy.") -> list[str]:
     return [f"{prefix}{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in overrides.items()]
 
 
-def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list[str], Path]:
-    """``lerobot_primenet.fast_train`` (lerobot-train's flags) and where its checkpoint lands. Checkpoints
-    are written at every evaluation point (``eval_points`` > 1) or every ``checkpoint_every`` steps."""
-    steps = bench.steps(cfg.steps, cfg.batch_size)
-    if cfg.eval_points > 1:
-        save_freq = evaluation_steps(cfg, bench)[0]
+def fast_train_command(
+    cfg, bench, method, seed, root, overrides, out, steps: int, early_stopping: dict | None = None
+) -> tuple[list[str], Path]:
+    """``lerobot_primenet.fast_train`` (lerobot-train's flags, plus ``--early_stopping.*``) for ``steps``
+    steps, and where its checkpoint lands. Checkpoints are written at every evaluation point
+    (``eval_points`` > 1, not for a converged run: it is evaluated where it stopped) or every
+    ``checkpoint_every`` steps."""
+    if cfg.eval_points > 1 and not early_stopping:
+        save_freq = evaluation_steps(steps, cfg.eval_points)[0]
     else:
         save_freq = cfg.checkpoint_every or steps
     command = [
@@ -339,6 +434,7 @@ def fast_train_command(cfg, bench, method, seed, root, overrides, out) -> tuple[
         "--wandb.enable=false",
         f"--output_dir={out / 'train'}",
         *_policy_flags(overrides),
+        *_policy_flags(early_stopping or {}, "--early_stopping."),
     ]
     return command, out / "train/checkpoints/last/pretrained_model"
 

@@ -37,14 +37,17 @@ from .run import prepare_dataset, run_command, run_one
 
 
 def missing_runs(cfg: SweepConfig) -> list[tuple[str, str, int]]:
-    """(benchmark, method, seed) of every run without ``metrics.json``, in the sweep's order."""
-    return [
-        (b.name, m.name, s)
+    """(benchmark, method, seed) of every run without ``metrics.json``, in the sweep's order, except that
+    runs with an "equal_compute" budget come after all others (their budget is other runs' time)."""
+    runs = [
+        (b.name, m, s)
         for b in cfg.benchmarks
         for m in cfg.methods
         for s in cfg.seeds_of(m)
         if not (run_dir(cfg, b.name, m.name, s) / "metrics.json").exists()
     ]
+    runs.sort(key=lambda run: run[1].budget == "equal_compute")  # stable: the order within each wave stays
+    return [(bench, method.name, seed) for bench, method, seed in runs]
 
 
 def sweep(cfg_path: str | Path, jobs: int | None = None, out: str | Path | None = None) -> dict:
@@ -67,8 +70,10 @@ def sweep(cfg_path: str | Path, jobs: int | None = None, out: str | Path | None 
                 )
             progress.update()
 
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(launch, todo))
+        timed = [run for run in todo if cfg.method(run[1]).budget == "equal_compute"]
+        for wave in ([run for run in todo if run not in timed], timed):  # references first, then the timed
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                list(pool.map(launch, wave))
     table = aggregate(cfg, cfg_path)
     if failed:
         raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed:\n" + "\n".join(failed))
