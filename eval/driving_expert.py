@@ -37,11 +37,16 @@ class DrivingExpertArgs:
     light_mode: str = "approach"  # traffic lights: approach or fixed_cycle
     noise_std: float = DEFAULT_NOISE["std"]  # std of the DART noise bursts (noisy rows)
     noise_fraction: float = DEFAULT_NOISE["fraction"]  # fraction of steps in a DART burst (noisy rows)
+    signals: str = "bars"  # how lights are drawn in the observed frame: bars or heads
+    frame_height: int = 64  # [px] of the observed frame, across the road
     out: str = str(ROOT / "eval/results/driving_expert")  # folder of table.md and results.json
 
 
-def run_level(traffic: str, light_mode: str, episodes: int, noise: DARTNoise | None, seed: int) -> dict:
-    env = make_urban_driving_env(traffic=traffic, light_mode=light_mode, render_mode=None)
+def run_level(
+    traffic: str, light_mode: str, episodes: int, noise: DARTNoise | None, seed: int, frame: dict
+) -> dict:
+    """The expert's routes at one traffic level; ``frame``: the observation's options (signals, height)."""
+    env = make_urban_driving_env(traffic=traffic, light_mode=light_mode, render_mode=None, **frame)
     expert, rng = DrivingExpert(), np.random.default_rng(seed)
     outcomes, stops, violations, progress, steps, env_time = Counter(), [], 0, [], 0, 0.0
     for i in tqdm(range(episodes), desc=f"{traffic} {'noisy' if noise else 'clean'}", leave=False):
@@ -86,10 +91,16 @@ def main(argv: list[str] | None = None) -> dict:
         for noisy in (False, True):
             noise = DARTNoise(args.noise_std, args.noise_fraction) if noisy else None
             rows[f"{traffic}/{'noisy' if noisy else 'clean'}"] = run_level(
-                traffic, args.light_mode, args.episodes, noise, seed=0
+                traffic,
+                args.light_mode,
+                args.episodes,
+                noise,
+                seed=0,
+                frame={"signals": args.signals, "frame_height": args.frame_height},
             )
     lines = [
-        f"Privileged expert on the urban corridor ({args.light_mode} lights), {args.episodes} held-out routes "
+        f"Privileged expert on the urban corridor ({args.light_mode} lights, signals drawn as {args.signals}), "
+        f"{args.episodes} held-out routes "
         f"per row; noisy = DART bursts on {args.noise_fraction:.0%} of steps, std {args.noise_std}.",
         "",
         "| traffic | noise | success % | outcomes | stops / route | red-light violations | progress % | steps / route | env steps/s |",
@@ -104,7 +115,8 @@ def main(argv: list[str] | None = None) -> dict:
         )
     lines += [
         "",
-        "env steps/s: time inside env.step (3 simulation steps + the 64x128 observation frame), one core,",
+        f"env steps/s: time inside env.step (3 simulation steps + the {args.frame_height}x128 observation "
+        "frame), one core,",
         "while other jobs shared the machine.",
         "",
         f"Command: `{prov['command']}`, commit {prov['commit']}, {prov['date']}.",

@@ -51,8 +51,9 @@ def test_same_seed_same_frames_other_seed_other_scene():
     assert not np.array_equal(a, c)
 
 
-def test_frames_do_not_show_speed():
-    env = make_urban_driving_env(traffic="regular")
+@pytest.mark.parametrize("signals", ["bars", "heads"])
+def test_frames_do_not_show_speed(signals):
+    env = make_urban_driving_env(traffic="regular", signals=signals)
     env.reset(seed=0)
     env.vehicle.speed = 0.0
     slow = env.render_frame()
@@ -92,6 +93,33 @@ def test_lights_are_drawn_in_distinct_shades():
         light.state = state
         shades.append(env.render_frame())
     assert not np.array_equal(shades[0], shades[1]) and not np.array_equal(shades[1], shades[2])
+
+
+def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar():
+    from lerobot_primenet.envs.urban_corridor import LANE_WIDTH
+
+    env = make_urban_driving_env(traffic="empty", signals="heads", frame_height=40)
+    env.reset(seed=0)
+    light = env.road.lights[0]
+    env.vehicle.position[0] = light.x - 20.0
+    frames = {}
+    for state in (GREEN, AMBER, RED):
+        light.state = state
+        frames[state] = env.render_frame().astype(int)
+    changed = np.zeros_like(frames[GREEN], dtype=bool)
+    for a in frames.values():
+        for b in frames.values():
+            changed |= a != b
+    assert 0 < changed.sum() <= 16  # a few pixels, not a bar across the lanes
+    surface = env._draw((128, 40), env.config["scaling"])
+    _, road_top = surface.pos2pix(light.x, -LANE_WIDTH / 2)
+    rows = np.nonzero(changed)[0]
+    assert rows.max() < road_top  # on the verge, outside the road
+    patterns = {state: tuple(frame[changed]) for state, frame in frames.items()}
+    assert len(set(patterns.values())) == 3  # red, amber and green heads are told apart
+    # the stop line is drawn across the lanes, the same in every state
+    x, _ = surface.pos2pix(light.x, 0.0)
+    assert (frames[RED][road_top + 1 : road_top + 10, x] >= 250).all()
 
 
 def test_brake_forever_times_out_and_full_throttle_fails():
@@ -251,6 +279,10 @@ def test_config_errors_name_the_problem():
         UrbanDrivingEnv(image_channels=2)
     with pytest.raises(ValueError, match="image_channels"):
         make_urban_driving_env(image_channels=4)
+    with pytest.raises(ValueError, match="env.signals"):
+        UrbanDrivingEnv(signals="lamps")
+    with pytest.raises(ValueError, match="Unknown signals 'lamps'"):
+        make_urban_driving_env(signals="lamps")
     env = UrbanCorridorEnv({"traffic": "empty"})
     with pytest.raises(RuntimeError, match="reset"):
         env.reset(seed=0)

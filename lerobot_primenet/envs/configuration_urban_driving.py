@@ -21,6 +21,7 @@ from .urban_driving_spec import (  # noqa: F401  (re-exported: the env type's pu
     IMAGE_KEY,
     LIGHT_MODE_CHOICES,
     PRIVILEGED_FEATURES,
+    SIGNAL_CHOICES,
     TRAFFIC_CHOICES,
     TRAFFIC_LEVELS,
 )
@@ -44,6 +45,9 @@ class UrbanDrivingEnv(EnvConfig):
             three channels, for stock LeRobot policies whose torchvision backbones expect RGB).
         blank_state: add ``observation.state`` = [0.0] (always): Diffusion and VQ-BeT cannot be built
             without a state; a constant one carries no information the image does not.
+        signals: ``bars`` (each light a full-width bar across the lanes in its shade) or ``heads`` (a
+            signal head of a few pixels on the verge, lit lamp in its colour, and a white stop line).
+            With ``heads``, ``frame_height=40`` keeps the road and the heads and drops most of the verge.
     """
 
     task: str | None = "UrbanCorridor"
@@ -57,6 +61,7 @@ class UrbanDrivingEnv(EnvConfig):
     render_scale: int = 3
     image_channels: int = 1
     blank_state: bool = False
+    signals: str = "bars"
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "pixels/top": IMAGE_KEY})
 
@@ -77,6 +82,8 @@ class UrbanDrivingEnv(EnvConfig):
             raise ValueError(
                 f"`env.image_channels` must be one of {list(IMAGE_CHANNEL_CHOICES)}, got {self.image_channels}."
             )
+        if self.signals not in SIGNAL_CHOICES:
+            raise ValueError(f"Unknown `env.signals` {self.signals!r}; choose one of {list(SIGNAL_CHOICES)}.")
         self.features = {
             ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(2,)),
             "pixels/top": PolicyFeature(
@@ -105,6 +112,7 @@ class UrbanDrivingEnv(EnvConfig):
             "render_scale": self.render_scale,
             "image_channels": self.image_channels,
             "blank_state": self.blank_state,
+            "signals": self.signals,
         }
 
     @property

@@ -37,7 +37,13 @@ from .urban_corridor import (
     SignalAwareIDMVehicle,
     TrafficLight,
 )
-from .urban_driving_spec import IMAGE_CHANNEL_CHOICES, LIGHT_MODE_CHOICES, TRAFFIC_CHOICES, TRAFFIC_LEVELS
+from .urban_driving_spec import (
+    IMAGE_CHANNEL_CHOICES,
+    LIGHT_MODE_CHOICES,
+    SIGNAL_CHOICES,
+    TRAFFIC_CHOICES,
+    TRAFFIC_LEVELS,
+)
 
 # mean spacing [m] between spawned cars on each lane, per traffic level
 TRAFFIC_SPACING = {"empty": None, "regular": 45.0, "dense": 22.0}
@@ -62,6 +68,12 @@ ROUTE_METRICS = (
 )
 
 LIGHT_COLOURS = {0: (0, 255, 0), 1: (255, 190, 0), 2: (255, 0, 0)}  # luminance 150 / 188 / 76
+# signal heads ("heads"): a dark housing on the verge beside the stop line, three lamps across the road
+# direction (red outermost), an unlit lamp dark grey
+HEAD_LAMP_M = 0.8  # [m] lamp size (2 px at the default 2.5 px/m)
+HEAD_GAP_M = 0.3  # [m] from the road's edge to the housing
+HEAD_ORDER = (2, 1, 0)  # red, amber, green from the outside in
+HEAD_HOUSING, HEAD_UNLIT, STOP_LINE = (20, 20, 20), (30, 30, 30), (255, 255, 255)
 EGO_COLOUR = (50, 200, 0)  # luminance 132; traffic is highway-env's blue (176), the road grey (100)
 LUMINANCE = np.array([0.2989, 0.5870, 0.1140])
 
@@ -123,6 +135,7 @@ class UrbanCorridorEnv(AbstractEnv):
                 "render_scale": 3,  # env.render() (videos) is this many times the frame size, in colour
                 "image_channels": 1,  # 1 = grayscale; 3 = the same frame in 3 channels (torchvision backbones)
                 "blank_state": False,  # add agent_pos = [0.0] (policies that require observation.state)
+                "signals": "bars",  # or "heads": small signal heads on the verge and white stop lines
             }
         )
         return config
@@ -151,6 +164,8 @@ class UrbanCorridorEnv(AbstractEnv):
             raise ValueError(
                 f"image_channels must be one of {list(IMAGE_CHANNEL_CHOICES)}, got {c['image_channels']!r}."
             )
+        if c["signals"] not in SIGNAL_CHOICES:
+            raise ValueError(f"Unknown signals {c['signals']!r}; choose one of {list(SIGNAL_CHOICES)}.")
         if c["simulation_frequency"] % c["policy_frequency"]:
             raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
 
@@ -377,9 +392,25 @@ class UrbanCorridorEnv(AbstractEnv):
         for light in self.road.lights:
             x0, y0 = surface.pos2pix(light.x, top)
             _, y1 = surface.pos2pix(light.x, bottom)
-            pygame.draw.rect(surface, LIGHT_COLOURS[light.state], (x0, y0, max(2, surface.pix(1.5)), y1 - y0))
+            if self.config["signals"] == "bars":
+                colour, width = LIGHT_COLOURS[light.state], max(2, surface.pix(1.5))
+            else:
+                colour, width = STOP_LINE, max(1, surface.pix(0.5))
+                self._draw_signal_head(surface, light, top)
+            pygame.draw.rect(surface, colour, (x0, y0, width, y1 - y0))
         RoadGraphics.display_traffic(self.road, surface, offscreen=True)
         return surface
+
+    @staticmethod
+    def _draw_signal_head(surface: WorldSurface, light, road_edge: float) -> None:
+        """A signal head on the verge outside ``road_edge`` (the road's outer edge, y), beside the stop line."""
+        lamp = max(1, surface.pix(HEAD_LAMP_M))
+        x0, y_edge = surface.pos2pix(light.x, road_edge - HEAD_GAP_M)
+        y0 = y_edge - 3 * lamp
+        pygame.draw.rect(surface, HEAD_HOUSING, (x0, y0, lamp, 3 * lamp))
+        for slot, state in enumerate(HEAD_ORDER):
+            colour = LIGHT_COLOURS[state] if light.state == state else HEAD_UNLIT
+            pygame.draw.rect(surface, colour, (x0, y0 + slot * lamp, lamp, lamp))
 
     def render_frame(self) -> np.ndarray:
         """The policy's frame: uint8 grayscale (H, W)."""

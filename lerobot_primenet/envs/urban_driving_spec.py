@@ -10,6 +10,10 @@ TRAFFIC_CHOICES = (*TRAFFIC_LEVELS, "mixed")
 # DART noise of the driving demonstrations: bursts on 10% of the steps (recorder and expert benchmark)
 DRIVING_DART_NOISE = {"std": 0.4, "fraction": 0.1}
 LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
+# how a traffic light is drawn: "bars" = a full-width bar across the lanes in the light's shade (the stop
+# line itself); "heads" = a small signal head on the verge (three lamps, the lit one in its colour) and a
+# white stop line that looks the same in every state, as a dashboard camera sees a signal
+SIGNAL_CHOICES = ("bars", "heads")
 IMAGE_CHANNEL_CHOICES = (1, 3)  # grayscale, or grayscale repeated for torchvision (ImageNet-style) backbones
 IMAGE_KEY = f"{OBS_IMAGES}.top"
 # Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
