@@ -149,6 +149,7 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
                 "dart_noise_std": 0.4,
                 "dart_noise_fraction": 0.1,
                 "policy_overrides": {"n_obs_steps": 7},
+                "env_options": {"signals": "heads", "frame_height": 40},  # recorded and evaluated so
                 "traffic_levels": ["empty", "dense"],
             }
         ],
@@ -161,10 +162,9 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
     # 2 s routes cannot be finished: every route is a timeout, at both levels
     assert entry["empty/pc_timeout"]["mean"] == 100.0 and entry["dense/pc_success"]["mean"] == 0.0
     run = tmp_path / "bench/runs/driving/primenet/seed0"
-    assert (
-        json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["n_obs_steps"]
-        == 7
-    )
+    policy_config = json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())
+    assert policy_config["n_obs_steps"] == 7
+    assert policy_config["input_features"]["observation.images.top"]["shape"] == [1, 40, 128]
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["levels"]["dense"]["n_episodes"] == 2
     text = (tmp_path / "bench/table.md").read_text()

@@ -45,8 +45,9 @@ class Benchmark:
     # name of the shipped expert (lerobot_primenet/experts/shipped/<name>.json); "" = the task's SAC
     # expert (named after the task)
     expert: str = ""
-    # extra mujoco_pomdp env-config fields of the task, for recording and evaluation alike, e.g.
-    # {"contact_forces": true} (Ant's 105-dim observation) or {"frame_skip": 1}
+    # extra env-config fields of the task, for recording and evaluation alike, e.g. mujoco_pomdp's
+    # {"contact_forces": true} (Ant's 105-dim observation) or {"frame_skip": 1}, urban_driving's
+    # {"signals": "heads", "frame_height": 40} (the camera-like frame) or {"fps": 15}
     env_options: dict = field(default_factory=dict)
     # training length in epochs over the demonstrations: steps = epochs * ceil(frames / batch_size)
     # (the paper: 1000); None = the sweep's `steps`

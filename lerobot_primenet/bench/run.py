@@ -85,7 +85,7 @@ def recording_env_config(bench: Benchmark, method: Method):
         from ..envs import UrbanDrivingEnv
 
         return UrbanDrivingEnv(
-            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **method.env_overrides
+            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **bench.env_options, **method.env_overrides
         )
     return mujoco_env_config(bench, method, render_every=25)
 
@@ -308,9 +308,9 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     if bench.driving:
         from ..envs import UrbanDrivingEnv
 
-        levels = evaluate_suites(  # the observation layout is read from the checkpoint
+        levels = evaluate_suites(  # the channels and blank state are read from the checkpoint
             checkpoint,
-            UrbanDrivingEnv(**_episode_length(bench)),
+            UrbanDrivingEnv(**_episode_length(bench), **bench.env_options),
             cfg.eval_episodes,
             cfg.eval_batch_size,
             eval_seed,
