@@ -9,8 +9,10 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..common.provenance import provenance
+from ..common.tables import markdown_lines, mean_pm_std
 from .config import Benchmark, SweepConfig, run_dir
 from .stats import seed_std
 
@@ -180,14 +182,9 @@ def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
     return entry
 
 
-def mean_pm_std(mean: float, std: float | None, digits: int = 0) -> str:
-    """``mean ± std``; a single seed shows the mean alone."""
-    return f"{mean:.{digits}f}" if std is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
-
-
-def _driving_cell(stat: dict | None, key: str) -> str:
+def _driving_cell(stat: dict | None, key: str) -> str | None:
     if stat is None:
-        return "–"
+        return None
     return f"{stat['mean']:.2f}" if key == "red_lights_per_route" else f"{stat['mean']:.0f}"
 
 
@@ -195,26 +192,31 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
     """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road), % route progress and red
     lights run per route, per traffic level. An entry from an older results.json without a metric shows
     "–" there."""
-    head = " | ".join(f"{lv} " + " | ".join(DRIVING_HEADERS) for lv in bench.traffic_levels)
-    lines = [
-        f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
-        f"({cfg.steps} steps, batch {cfg.batch_size})",
-        "",
-        f"| method | {head} | train s |",
-        "|---|" + "---|" * len(DRIVING_METRICS) * len(bench.traffic_levels) + "---|",
-    ]
+    rows = []
     for name in _row_names(cfg, [results]):
         e = results.get(name)
         if e is None:
             continue
-        cells = []
+        row = {"method": name}
         for lv in bench.traffic_levels:
             success = e[f"{lv}/pc_success"]
-            cells.append(
-                f"{mean_pm_std(success['mean'], success['std'])} | "
-                + " | ".join(_driving_cell(e.get(f"{lv}/{k}"), k) for k in DRIVING_METRICS[1:])
-            )
-        lines.append(f"| {name} | " + " | ".join(cells) + f" | {e['train_s_mean']:.0f} |")
+            row[(lv, DRIVING_METRICS[0])] = mean_pm_std(success["mean"], success["std"])
+            for key in DRIVING_METRICS[1:]:
+                row[(lv, key)] = _driving_cell(e.get(f"{lv}/{key}"), key)
+        rows.append({**row, "train s": f"{e['train_s_mean']:.0f}"})
+    header = {
+        (lv, key): f"{lv} {title}" if key == DRIVING_METRICS[0] else title
+        for lv in bench.traffic_levels
+        for key, title in zip(DRIVING_METRICS, DRIVING_HEADERS)
+    }
+    columns = ["method", *header, "train s"]
+    frame = pd.DataFrame(rows, columns=columns).rename(columns=header)
+    lines = [
+        f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
+        f"({cfg.steps} steps, batch {cfg.batch_size})",
+        "",
+        *markdown_lines(frame),
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -253,25 +255,26 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
 
 
 HEADROOM_ROWS = ("vanilla_bc", "dagger")
+HEADROOM_COLUMNS = ["benchmark", "demonstrator", "its return", "BC / expert", "BC / DAgger"]
 
 
 def _headroom_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
     """How much room a benchmark leaves for the copycat problem: the demonstrator's return and vanilla
     BC's share of it and of DAgger's (the paper's BC reaches 26-35% of DAgger on Hopper / HalfCheetah)."""
-    lines = [
-        "| benchmark | demonstrator | its return | BC / expert | BC / DAgger |",
-        "|---|---|---|---|---|",
-    ]
+    rows = []
     for bench in benches:
-        rows = table[bench.name]
-        bc, dagger = (rows.get(name) for name in HEADROOM_ROWS)
+        bc, dagger = (table[bench.name].get(name) for name in HEADROOM_ROWS)
         expert = expert_return(bench.expert_name) if bench.demonstrator == "shipped" else None
-        ratio_expert = f"{bc['return_mean'] / expert:.2f}" if bc and expert else "–"
-        ratio_dagger = f"{bc['return_mean'] / dagger['return_mean']:.2f}" if bc and dagger else "–"
-        name = bench.expert_name if bench.demonstrator == "shipped" else bench.demonstrator
-        shown = f"{expert:.0f}" if expert else "–"
-        lines.append(f"| {bench.name} | {name} | {shown} | {ratio_expert} | {ratio_dagger} |")
-    return lines
+        rows.append(
+            {
+                "benchmark": bench.name,
+                "demonstrator": bench.expert_name if bench.demonstrator == "shipped" else bench.demonstrator,
+                "its return": f"{expert:.0f}" if expert else None,
+                "BC / expert": f"{bc['return_mean'] / expert:.2f}" if bc and expert else None,
+                "BC / DAgger": f"{bc['return_mean'] / dagger['return_mean']:.2f}" if bc and dagger else None,
+            }
+        )
+    return markdown_lines(pd.DataFrame(rows, columns=HEADROOM_COLUMNS))
 
 
 def _extra_seeds(cfg: SweepConfig) -> str:
@@ -307,29 +310,25 @@ def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
 
 
 BENCHMARKS_PER_TABLE = 2  # wider tables do not read in a README
+RETURN_CELLS = ("return", "norm.", "train s")  # per benchmark
 
 
 def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
     """One Markdown table: a row per method, return / normalised return / train s per benchmark."""
-    lines = [
-        "| method | " + " | ".join(f"{b.name} return | norm. | train s" for b in benches) + " |",
-        "|---|" + "---|---|---|" * len(benches),
-    ]
+    rows = []
     for name in _row_names(cfg, [table[b.name] for b in benches]):
-        cells = []
+        row = {"method": name}
         for bench in benches:
             e = table[bench.name].get(name)
             if e is None:
-                cells.append("– | – | –")
                 continue
-            norm = (
-                mean_pm_std(e["normalized_mean"], e["normalized_std"], 2) if "normalized_mean" in e else "–"
-            )
-            cells.append(
-                f"{mean_pm_std(e['return_mean'], e['return_std'])} | {norm} | {e['train_s_mean']:.0f}"
-            )
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return lines
+            row[(bench.name, "return")] = mean_pm_std(e["return_mean"], e["return_std"])
+            if "normalized_mean" in e:
+                row[(bench.name, "norm.")] = mean_pm_std(e["normalized_mean"], e["normalized_std"], 2)
+            row[(bench.name, "train s")] = f"{e['train_s_mean']:.0f}"
+        rows.append(row)
+    header = {(b.name, k): f"{b.name} return" if k == "return" else k for b in benches for k in RETURN_CELLS}
+    return markdown_lines(pd.DataFrame(rows, columns=["method", *header]).rename(columns=header))
 
 
 def plot(table: dict, path: Path, ylabels: dict | None = None) -> None:
