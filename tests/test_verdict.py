@@ -94,7 +94,7 @@ def test_driving_reads_each_traffic_level_and_a_compared_primenet_row():
         ("driving dense (success %)", "inside"),
     ]
     table = primenet_verdict.render("bench_driving_stock", _sweep(results))
-    assert "| PrimeNet (bench_driving_small) | 85.0 ± 5.0 | 32.5 ± 7.5 | |" in table
+    assert "| PrimeNet (bench_driving_small) | 85.0 ± 5.0 | 32.5 ± 7.5 |  |" in table
     assert "| lerobot_act | +74.0 [" in table and "**ahead** (2)" in table
     assert "at commit abc1234, 2026-12-17" in table
 

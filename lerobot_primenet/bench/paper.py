@@ -6,6 +6,9 @@ the paper's, and PrimeNet / vanilla BC as a ratio with PrimeNet - BC and its 95%
 
 from __future__ import annotations
 
+import pandas as pd
+
+from ..common.tables import markdown_lines
 from .stats import difference_ci, verdict
 
 # Wen et al. (ICML 2022), table 2: {method: {column: (mean, std)}}
@@ -45,6 +48,9 @@ def _cell(entry: dict | None) -> str:
     return f"{entry['return_mean']:.0f}" + ("" if std is None else f" ± {std:.0f}")
 
 
+SUMMARY_COLUMNS = ["benchmark", "PrimeNet / BC here", "in the paper", "PrimeNet - BC [95% CI]", "verdict"]
+
+
 def render(folder_name: str, sweep: dict) -> str | None:
     """The side-by-side table and the PrimeNet / BC summary, or None if no benchmark is a paper column."""
     results = sweep["results"]
@@ -55,37 +61,45 @@ def render(folder_name: str, sweep: dict) -> str | None:
         f"`{folder_name}` beside the paper's table 2 (returns, mean ± std over seeds, ddof=1 here; "
         "the paper's in parentheses)",
         "",
-        "| method | " + " | ".join(benches) + " |",
-        "|---|" + "---|" * len(benches),
     ]
-    for method, paper in TABLE2.items():
-        cells = []
-        for bench in benches:
-            mean, std = paper[COLUMNS[bench]]
-            cells.append(f"{_cell(results[bench].get(method))} ({mean} ± {std})")
-        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    side_by_side = [
+        {
+            "method": method,
+            **{
+                bench: f"{_cell(results[bench].get(method))} ({paper[COLUMNS[bench]][0]} ± {paper[COLUMNS[bench]][1]})"
+                for bench in benches
+            },
+        }
+        for method, paper in TABLE2.items()
+    ]
+    lines += markdown_lines(pd.DataFrame(side_by_side, columns=["method", *benches]))
     lines += [
         "",
         "PrimeNet against vanilla BC: the ratio of their means, the gap PrimeNet - BC and its 95% bootstrap "
         "interval over seeds; **ahead** / **below** only where the interval excludes 0.",
         "",
-        "| benchmark | PrimeNet / BC here | in the paper | PrimeNet - BC [95% CI] | verdict |",
-        "|---|---|---|---|---|",
     ]
+    summary = []
     for bench in benches:
         paper_bc, paper_pn = TABLE2["vanilla_bc"][COLUMNS[bench]][0], TABLE2["primenet"][COLUMNS[bench]][0]
         pn, bc = results[bench].get("primenet"), results[bench].get("vanilla_bc")
+        row = {"benchmark": bench, "in the paper": f"{paper_pn / paper_bc:.2f}"}
         if pn is None or bc is None:
-            lines.append(f"| {bench} | – | {paper_pn / paper_bc:.2f} | – | not run yet |")
+            summary.append({**row, "verdict": "not run yet"})
             continue
         ci = difference_ci(pn["returns"], bc["returns"])
         gap = pn["return_mean"] - bc["return_mean"]
         interval = "" if ci is None else f" [{ci[0]:+.0f}, {ci[1]:+.0f}]"
         word = verdict(ci)
         word = f"**{word}**" if word in ("ahead", "below") else word
-        lines.append(
-            f"| {bench} | {pn['return_mean'] / bc['return_mean']:.2f} | {paper_pn / paper_bc:.2f} | "
-            f"{gap:+.0f}{interval} | {word} ({pn['seeds']} vs {bc['seeds']} seeds) |"
+        summary.append(
+            {
+                **row,
+                "PrimeNet / BC here": f"{pn['return_mean'] / bc['return_mean']:.2f}",
+                "PrimeNet - BC [95% CI]": f"{gap:+.0f}{interval}",
+                "verdict": f"{word} ({pn['seeds']} vs {bc['seeds']} seeds)",
+            }
         )
+    lines += markdown_lines(pd.DataFrame(summary, columns=SUMMARY_COLUMNS))
     lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
     return "\n".join(lines) + "\n"

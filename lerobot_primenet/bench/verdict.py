@@ -22,7 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
+import pandas as pd
 
+from ..common.tables import markdown_lines
 from . import paper
 from .stats import CONFIDENCE, difference_ci, verdict
 
@@ -112,23 +114,20 @@ def render(folder_name: str, sweep: dict) -> str | None:
         "excludes 0, else inside; n/a where a row has fewer than two seeds; mean ± std with ddof=1; "
         "in parentheses a row's seed count where it has fewer seeds than PrimeNet",
         "",
-        "| method | " + " | ".join(titles) + " | ahead / inside / below |",
-        "|---|" + "---|" * (len(titles) + 1),
     ]
-    prime = []
+    tally = "ahead / inside / below"
+    ref = refs[titles[0]]["reference"]
+    prime = {"method": "PrimeNet" if ref == REFERENCE else f"PrimeNet{ref[len(REFERENCE) :]}"}
     for title in titles:
         r, percent = refs[title], "success" in title
         std = "" if r["primenet_std"] is None else f" ± {_number(r['primenet_std'], percent)}"
-        prime.append(f"{_number(r['primenet_mean'], percent)}{std}")
-    ref = refs[titles[0]]["reference"]
-    label = "PrimeNet" if ref == REFERENCE else f"PrimeNet{ref[len(REFERENCE) :]}"
-    lines.append(f"| {label} | " + " | ".join(prime) + " | |")
+        prime[title] = f"{_number(r['primenet_mean'], percent)}{std}"
+    rows = [{**prime, tally: ""}]
     for method in methods:
-        cells, counts = [], {"ahead": 0, "inside": 0, "below": 0, "n/a": 0}
+        row, counts = {"method": method}, {"ahead": 0, "inside": 0, "below": 0, "n/a": 0}
         for title in titles:
             r = by_cell.get((method, title))
             if r is None:
-                cells.append("–")
                 continue
             counts[r["verdict"]] += 1
             percent = "success" in title
@@ -137,12 +136,9 @@ def render(folder_name: str, sweep: dict) -> str | None:
                 gap += f" [{_signed(r['ci'][0], percent)}, {_signed(r['ci'][1], percent)}]"
             word = f"**{r['verdict']}**" if r["verdict"] in ("ahead", "below") else r["verdict"]
             seeds = f" ({r['method_seeds']})" if r["method_seeds"] < r["primenet_seeds"] else ""
-            cells.append(f"{gap} {word}{seeds}")
-        lines.append(
-            f"| {method} | "
-            + " | ".join(cells)
-            + f" | {counts['ahead']} / {counts['inside']} / {counts['below']} |"
-        )
+            row[title] = f"{gap} {word}{seeds}"
+        rows.append({**row, tally: f"{counts['ahead']} / {counts['inside']} / {counts['below']}"})
+    lines += markdown_lines(pd.DataFrame(rows, columns=["method", *titles, tally]))
     lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
     return "\n".join(lines) + "\n"
 
