@@ -144,3 +144,25 @@ def test_a_protocol_sweep_is_read_beside_the_paper(tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(sweep))
     assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
     assert (tmp_path / "reproduction.md").read_text() == paper.render(tmp_path.name, sweep)
+
+
+def test_stock_rows_say_their_framing_and_when_they_are_under_trained():
+    from lerobot_primenet.bench.verdict import stock_notes
+
+    config = {
+        "steps": 2000,
+        "batch_size": 64,
+        "benchmarks": [{"name": "b", "frames": 1000, "epochs": None}],
+        "methods": [
+            {"name": "primenet", "policy_type": "primenet"},
+            {"name": "act", "policy_type": "act"},
+            {"name": "diffusion_converged", "policy_type": "diffusion", "budget": "converged"},
+        ],
+    }
+    notes = stock_notes(config)
+    assert len(notes) == 3 and not any("primenet" in note for note in notes)
+    assert notes[0].startswith("act (act): equal gradient steps") and "under-trained" in notes[0]
+    assert "until its held-out loss" in notes[1] and "under-trained" not in notes[1]
+    config["benchmarks"][0].update(epochs=7000)  # 7000 epochs x 16 batches = 112000 steps
+    assert "under-trained" not in stock_notes(config)[0]
+    assert stock_notes({**config, "methods": config["methods"][:1]}) == []

@@ -31,6 +31,41 @@ from .stats import CONFIDENCE, difference_ci, verdict
 RESULTS = Path("eval") / "results"
 REFERENCE = "primenet"
 SUCCESS_SUFFIX = "/pc_success"
+# gradient steps of LeRobot's published training runs of its stock policies (ACT on ALOHA sim transfer
+# cube, Diffusion and VQ-BeT on PushT), the yardstick for "under-trained"
+PUBLISHED_STEPS = {"act": 100_000, "diffusion": 200_000, "vqbet": 250_000}
+FRAMINGS = {
+    "steps": "equal gradient steps with the plugin's methods",
+    "equal_compute": "equal training time with the reference method's runs",
+    "converged": "trained until its held-out loss stopped improving",
+}
+
+
+def stock_notes(config: dict) -> list[str]:
+    """One line per stock LeRobot row of a sweep: which comparison it is (its budget rule) and whether it
+    trained for fewer steps than LeRobot's published run of that policy."""
+    stock = [m for m in config.get("methods", []) if m["policy_type"] in PUBLISHED_STEPS]
+    if not stock:
+        return []
+    steps = [
+        config["steps"] if b.get("epochs") is None else b["epochs"] * -(-b["frames"] // config["batch_size"])
+        for b in config["benchmarks"]
+    ]
+    notes = []
+    for method in stock:
+        published = PUBLISHED_STEPS[method["policy_type"]]
+        budget = method.get("budget", "steps")
+        line = f"{method['name']} ({method['policy_type']}): {FRAMINGS[budget]}"
+        if budget == "steps" and max(steps) < published:
+            line += (
+                f", at most {max(steps)} steps: under-trained relative to LeRobot's published budget for "
+                f"{method['policy_type']} ({published} steps)"
+            )
+        notes.append(line + ".")
+    return [
+        *notes,
+        "Where a stock row's settings differ from its LeRobot preset, the sweep config's `deviations` say why.",
+    ]
 
 
 def reference_row(rows: dict) -> str | None:
@@ -139,6 +174,8 @@ def render(folder_name: str, sweep: dict) -> str | None:
             row[title] = f"{gap} {word}{seeds}"
         rows.append({**row, tally: f"{counts['ahead']} / {counts['inside']} / {counts['below']}"})
     lines += markdown_lines(pd.DataFrame(rows, columns=["method", *titles, tally]))
+    notes = stock_notes(sweep["config"])
+    lines += ["", "Stock LeRobot rows:", "", *(f"- {note}" for note in notes)] if notes else []
     lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
     return "\n".join(lines) + "\n"
 
