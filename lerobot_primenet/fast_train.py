@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
-
 import torch
 from lerobot.common.train_utils import (
     get_step_checkpoint_dir,
@@ -119,15 +118,15 @@ def train_fast(cfg: FastTrainConfig) -> dict:
             stopping = EarlyStopping(early.patience, early.min_delta)
             stopping.load_state_dict(saved_stopping["state"])
         rows = [row for row in read_log(log_path) if row["step"] <= done]  # drop steps done after it
-        if done >= cfg.steps or stopping.stopped:
+        if done >= cfg.steps:
             raise ValueError(f"Nothing to resume: the checkpoint is at step {done} of --steps={cfg.steps}.")
+        if stopping.stopped:
+            raise ValueError(f"Nothing to resume: early stopping ended this run at step {done}.")
     early.check()
     held_out = None
     if early.enabled:
         held_out = InMemoryWindows(
-            open_training_dataset(
-                early.validation_repo_id, early.validation_root, cfg.policy
-            ),
+            open_training_dataset(early.validation_repo_id, early.validation_root, cfg.policy),
             dataset.delta_timestamps,
         )
     start, info, step, loss = time.perf_counter(), {}, done, None
@@ -177,7 +176,11 @@ def train_fast(cfg: FastTrainConfig) -> dict:
         "final_loss": loss.item(),
         **(info or {}),
         **(
-            {"stopped_early": stopping.stopped, "best_step": stopping.best_step, "best_val_loss": stopping.best}
+            {
+                "stopped_early": stopping.stopped,
+                "best_step": stopping.best_step,
+                "best_val_loss": stopping.best,
+            }
             if early.enabled
             else {}
         ),

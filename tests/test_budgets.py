@@ -54,8 +54,8 @@ def test_a_budget_other_than_steps_is_refused_where_it_cannot_apply():
 
 @pytest.mark.slow
 def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path):
-    from lerobot_primenet.bench.sweep import missing_runs, sweep
     from lerobot_primenet.bench.config import SweepConfig
+    from lerobot_primenet.bench.sweep import missing_runs, sweep
 
     config = {
         "out": str(tmp_path / "bench"),

@@ -55,9 +55,9 @@ def test_the_rule_resumes_from_its_state_and_refuses_a_diverged_loss():
 
 def _config(tmp_path, name, steps, early_stopping=None):
     from lerobot.configs.default import DatasetConfig, WandBConfig
+    from lerobot.policies import make_policy_config
 
     from lerobot_primenet.fast_train import FastTrainConfig
-    from lerobot.policies import make_policy_config
 
     return FastTrainConfig(
         dataset=DatasetConfig(repo_id="test/tiny", root=str(tmp_path / "train_data")),
@@ -89,7 +89,9 @@ def test_fast_train_stops_on_the_held_out_loss_without_changing_the_training_run
     make_dataset(tmp_path / "train_data", n_episodes=2, episode_length=20)
     make_dataset(tmp_path / "held_out", n_episodes=1, episode_length=20, seed=1)
     # min_delta 0.9: no validation after the first improves enough, so the run stops at 2 * (1 + 2)
-    early = EarlyStoppingConfig(validation_root=str(tmp_path / "held_out"), every=2, patience=2, min_delta=0.9)
+    early = EarlyStoppingConfig(
+        validation_root=str(tmp_path / "held_out"), every=2, patience=2, min_delta=0.9
+    )
     stopped = train_fast(_config(tmp_path, "stopped", 20, early))
     plain = train_fast(_config(tmp_path, "plain", 20))
     assert stopped["steps"] == 6 and stopped["stopped_early"] and stopped["best_step"] == 2
@@ -107,15 +109,13 @@ def test_fast_train_stops_on_the_held_out_loss_without_changing_the_training_run
 
 def test_validation_leaves_the_random_stream_and_the_mode_as_they_were(state_dataset):
     from lerobot.datasets.factory import resolve_delta_timestamps
+    from primenet_test_utils import build_policy
 
     from lerobot_primenet.early_stopping import validation_loss
     from lerobot_primenet.fast_data import InMemoryWindows
-    from primenet_test_utils import build_policy
 
     policy, preprocessor, _ = build_policy(state_dataset, "history_dropout")
-    windows = InMemoryWindows(
-        state_dataset, resolve_delta_timestamps(policy.config, state_dataset.meta)
-    )
+    windows = InMemoryWindows(state_dataset, resolve_delta_timestamps(policy.config, state_dataset.meta))
     policy.train()
     before = torch.random.get_rng_state()
     first = validation_loss(policy, preprocessor, windows, 16, seed=3)

@@ -320,7 +320,7 @@ def test_runs_started_side_by_side_record_the_benchmark_dataset_once(tmp_path, m
 
     recordings = []
 
-    def slow_recording(bench, method, root):
+    def slow_recording(bench, method, root, frames, seed):
         recordings.append(root)
         time.sleep(0.3)
         root.mkdir()

@@ -207,7 +207,7 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
     header = {
         (lv, key): f"{lv} {title}" if key == DRIVING_METRICS[0] else title
         for lv in bench.traffic_levels
-        for key, title in zip(DRIVING_METRICS, DRIVING_HEADERS)
+        for key, title in zip(DRIVING_METRICS, DRIVING_HEADERS, strict=True)
     }
     columns = ["method", *header, "train s"]
     frame = pd.DataFrame(rows, columns=columns).rename(columns=header)

@@ -85,7 +85,10 @@ def recording_env_config(bench: Benchmark, method: Method):
         from ..envs import UrbanDrivingEnv
 
         return UrbanDrivingEnv(
-            traffic=DEMONSTRATION_TRAFFIC, **_episode_length(bench), **bench.env_options, **method.env_overrides
+            traffic=DEMONSTRATION_TRAFFIC,
+            **_episode_length(bench),
+            **bench.env_options,
+            **method.env_overrides,
         )
     return mujoco_env_config(bench, method, render_every=25)
 
@@ -218,7 +221,10 @@ def time_steps(cfg, bench, method, seed, root, overrides, timing: Path) -> float
     command, _ = fast_train_command(untimed, bench, method, seed, root, overrides, timing, CALIBRATION_STEPS)
     command.append("--save_checkpoint=false")
     subprocess.run(
-        command, check=True, capture_output=True, env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"}
+        command,
+        check=True,
+        capture_output=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
     )
     rate = seconds_per_step(read_log(timing / "train/train_log.csv"))
     shutil.rmtree(timing)
@@ -334,7 +340,9 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         points = (
             [(steps, checkpoint)]
             if cfg.eval_points == 1
-            else [(step, step_checkpoint(out, steps, step)) for step in evaluation_steps(steps, cfg.eval_points)]
+            else [
+                (step, step_checkpoint(out, steps, step)) for step in evaluation_steps(steps, cfg.eval_points)
+            ]
         )
     else:  # DAgger and a converged run have their final checkpoint only: the last `score_last` points' episodes
         episodes = cfg.eval_episodes * cfg.score_last

@@ -23,7 +23,9 @@ def _cell(value) -> str:
 def markdown_lines(frame: pd.DataFrame) -> list[str]:
     """The DataFrame's columns as the header and each row's cells, as Markdown table lines."""
     lines = ["| " + " | ".join(map(str, frame.columns)) + " |", "|" + "---|" * len(frame.columns)]
-    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in frame.itertuples(index=False, name=None)]
+    lines += [
+        "| " + " | ".join(_cell(v) for v in row) + " |" for row in frame.itertuples(index=False, name=None)
+    ]
     return lines
 
 
