@@ -9,6 +9,12 @@ from pathlib import Path
 os.environ["HF_HUB_OFFLINE"] = "1"
 os.environ.setdefault("HF_LEROBOT_HOME", tempfile.mkdtemp(prefix="lerobot_home_"))
 os.environ.setdefault("MUJOCO_GL", "egl")
+# diffusers, which `lerobot.policies` imports, imports flax and jax in every process when they are installed
+# (the experts-jax extra); nothing here uses them, and every CLI subprocess would pay for the import.
+os.environ.setdefault("USE_FLAX", "0")
+# pytest-xdist runs a worker per core; torch's default of a thread per core in every worker and in every
+# CLI subprocess they start would oversubscribe the machine (and spin idle threads).
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import random  # noqa: E402
 
@@ -78,6 +84,24 @@ def make_dataset(
 @pytest.fixture(scope="session")
 def state_dataset(tmp_path_factory):
     return make_dataset(tmp_path_factory.mktemp("datasets") / "state")
+
+
+@pytest.fixture(scope="session")
+def hopper_pomdp_dataset(tmp_path_factory):
+    """Demonstrations recorded in the Hopper noisy-velocity POMDP env type (random demonstrator)."""
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.envs import MujocoPOMDPEnv
+
+    root = tmp_path_factory.mktemp("pomdp") / "dataset"
+    record_dataset(
+        MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity", episode_length=20),
+        None,
+        "test/tiny",
+        root,
+        60,
+        seed=0,
+    )
+    return root
 
 
 @pytest.fixture(scope="session")

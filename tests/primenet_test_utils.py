@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import logging
+import sys
+
 import torch
 from torch.utils.data import default_collate
 
@@ -81,3 +84,26 @@ def record_driving(root, repo_id: str, frames: int, episode_length: int, **noise
 
     env_cfg = UrbanDrivingEnv(traffic="mixed", episode_length=episode_length)
     return record_dataset(env_cfg, expert_actor(DrivingExpert()), repo_id, root, frames, seed=0, **noise)
+
+
+def lerobot_script(monkeypatch, name: str, args: list[str]) -> None:
+    """The console script ``name`` (lerobot-train, lerobot-eval or primenet-train-fast) on the command line
+    ``args``, in this process. LeRobot's logging set-up replaces the root logger's handlers; they are put
+    back afterwards."""
+    from lerobot.scripts import lerobot_eval, lerobot_train
+
+    from lerobot_primenet import fast_train
+
+    entry = {
+        "lerobot-train": lerobot_train.main,
+        "lerobot-eval": lerobot_eval.main,
+        "primenet-train-fast": fast_train.cli,
+    }[name]
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    monkeypatch.setattr(sys, "argv", [name, *args])
+    try:
+        entry()
+    finally:
+        root.handlers[:] = handlers
+        root.setLevel(level)

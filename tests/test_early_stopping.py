@@ -125,8 +125,10 @@ def test_validation_leaves_the_random_stream_and_the_mode_as_they_were(state_dat
 
 
 @pytest.mark.slow
-def test_a_resumed_run_keeps_the_rules_state(tmp_path):
+def test_a_resumed_run_keeps_the_rules_state(tmp_path, monkeypatch):
+    """Trained in this process, resumed in a fresh one (which has only the checkpoint to go on)."""
     from conftest import make_dataset
+    from primenet_test_utils import lerobot_script
 
     make_dataset(tmp_path / "train_data", n_episodes=2, episode_length=20)
     make_dataset(tmp_path / "held_out", n_episodes=1, episode_length=20, seed=1)
@@ -149,7 +151,8 @@ def test_a_resumed_run_keeps_the_rules_state(tmp_path):
     ]
     env = {"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "PATH": ""}
     command = [sys.executable, "-m", "lerobot_primenet.fast_train"]
-    subprocess.run([*command, *flags], check=True, env=env, cwd=tmp_path, capture_output=True)
+    monkeypatch.chdir(tmp_path)
+    lerobot_script(monkeypatch, "primenet-train-fast", flags)
     # stopped at 8 (validations at 2, 4, 6, 8; best at 2): resume from the checkpoint at 4
     checkpoints = tmp_path / "run/checkpoints"
     assert (checkpoints / "last").resolve().name == "000008"

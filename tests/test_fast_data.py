@@ -49,27 +49,23 @@ def test_video_datasets_are_refused_with_a_clear_error(monkeypatch, state_datase
         InMemoryWindows(dataset, None)
 
 
-def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path):
+def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path, monkeypatch):
     import json
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
 
     from conftest import make_dataset
+    from primenet_test_utils import lerobot_script
 
     make_dataset(tmp_path / "dataset", n_episodes=2, episode_length=20)
-    env = {**os.environ, "HF_HUB_OFFLINE": "1"}
-    common = ["--dataset.repo_id=test/tiny", f"--dataset.root={tmp_path / 'dataset'}"]
-    subprocess.run(
+    monkeypatch.chdir(tmp_path)
+    lerobot_script(
+        monkeypatch,
+        "primenet-train-fast",
         [
-            sys.executable,
-            "-m",
-            "lerobot_primenet.fast_train",
             "--policy.type=fca",
             "--policy.device=cpu",
             "--policy.push_to_hub=false",
-            *common,
+            "--dataset.repo_id=test/tiny",
+            f"--dataset.root={tmp_path / 'dataset'}",
             "--dataset.use_imagenet_stats=false",
             "--steps=6",
             "--batch_size=8",
@@ -78,20 +74,16 @@ def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path):
             "--wandb.enable=false",
             f"--output_dir={tmp_path / 'run'}",
         ],
-        check=True,
-        env=env,
-        cwd=tmp_path,
-        capture_output=True,
     )
     log = (tmp_path / "run/train_log.csv").read_text().splitlines()
     assert log[0].startswith("step,loss") and len(log) == 3
     checkpoint = tmp_path / "run/checkpoints/last/pretrained_model"
     assert json.loads((checkpoint / "config.json").read_text())["type"] == "fca"
     assert (tmp_path / "run/checkpoints/000003/training_state").is_dir()  # resumable like lerobot-train's
-    bin_dir = Path(sys.executable).parent
-    subprocess.run(
+    lerobot_script(
+        monkeypatch,
+        "lerobot-eval",
         [
-            str(bin_dir / "lerobot-eval"),
             f"--policy.path={checkpoint}",
             "--policy.device=cpu",
             "--env.type=mujoco_pomdp",
@@ -102,9 +94,5 @@ def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path):
             "--eval.batch_size=1",
             f"--output_dir={tmp_path / 'eval'}",
         ],
-        check=True,
-        env=env,
-        cwd=tmp_path,
-        capture_output=True,
     )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1

@@ -1,11 +1,12 @@
 """The generated pages are what the committed result files give: README.md and docs/ (update_readme), the
-experts table (the shipped cards) and every sweep's verdict. The scripts run as a user runs them."""
+experts table (the shipped cards) and every sweep's verdict. Each script's ``main`` runs from the
+repository root, in this process."""
 
 from __future__ import annotations
 
+import importlib
 import json
-import subprocess
-import sys
+import runpy
 from pathlib import Path
 
 import pytest
@@ -13,18 +14,27 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+def script_main(script: str):
+    """The ``main`` of ``eval/<script>.py`` or of a package module."""
+    if script.endswith(".py"):
+        return runpy.run_path(str(REPO / script))["main"]
+    return importlib.import_module(script).main
+
+
 @pytest.mark.parametrize(
-    "command",
+    "script, args",
     [
-        ["eval/update_readme.py", "--check=true"],
-        ["eval/experts_table.py", "--check=true"],
-        ["-m", "lerobot_primenet.bench.verdict", "--all=true", "--check=true"],
+        ("eval/update_readme.py", ["--check=true"]),
+        ("eval/experts_table.py", ["--check=true"]),
+        ("lerobot_primenet.bench.verdict", ["--all=true", "--check=true"]),
     ],
     ids=["readme_and_docs", "experts_table", "verdicts"],
 )
-def test_generated_pages_match_the_committed_results(command):
-    done = subprocess.run([sys.executable, *command], cwd=REPO, capture_output=True, text=True)
-    assert done.returncode == 0, f"stale pages; rerun without --check=true:\n{done.stdout}{done.stderr}"
+def test_generated_pages_match_the_committed_results(script, args, monkeypatch, capsys):
+    monkeypatch.chdir(REPO)  # as a user runs them: from the repository root
+    code = script_main(script)(args)
+    out = capsys.readouterr()
+    assert code == 0, f"stale pages; rerun without --check=true:\n{out.out}{out.err}"
 
 
 def test_every_sweep_has_its_results_page():

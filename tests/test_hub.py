@@ -19,7 +19,6 @@ import local_hub  # noqa: E402
 pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
 
 BIN = Path(sys.executable).parent
-STUB = Path(__file__).parent / "hub_stub"
 REPO = "someone/primenet-hopper-test"
 EXPECTED_FILES = {
     "README.md",
@@ -64,14 +63,17 @@ def train_command(work: Path, *extra: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def pushed(tmp_path_factory):
+    """``lerobot-train --policy.push_to_hub=true`` (in this process) into a local stand-in hub."""
+    from primenet_test_utils import lerobot_script
+
     work = tmp_path_factory.mktemp("hub")
     make_dataset(work / "dataset", n_episodes=2, episode_length=20)
     hub = work / "hub"
-    run(
-        train_command(work, "--policy.push_to_hub=true", f"--policy.repo_id={REPO}"),
-        cwd=work,
-        extra_env={"PYTHONPATH": str(STUB), "LOCAL_HUB_DIR": str(hub)},
-    )
+    local_hub.install(hub)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(work)
+        flags = train_command(work, "--policy.push_to_hub=true", f"--policy.repo_id={REPO}")[1:]
+        lerobot_script(patch, "lerobot-train", flags)
     return work, hub / REPO
 
 
@@ -119,11 +121,13 @@ def test_push_command_uploads_an_existing_checkpoint_with_metrics(pushed, tmp_pa
     assert card.index("pip install lerobot_policy_primenet") < card.index("lerobot-eval")
 
 
-def test_push_without_repo_id_fails_before_training(tmp_path):
+def test_push_without_repo_id_fails_before_training(tmp_path, monkeypatch):
+    from primenet_test_utils import lerobot_script
+
     make_dataset(tmp_path / "dataset", n_episodes=1, episode_length=10)
-    result = run(train_command(tmp_path, "--policy.push_to_hub=true"), cwd=tmp_path, check=False)
-    assert result.returncode != 0
-    assert "'repo_id' argument missing" in result.stdout + result.stderr
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match="'repo_id' argument missing"):
+        lerobot_script(monkeypatch, "lerobot-train", train_command(tmp_path, "--policy.push_to_hub=true")[1:])
     assert not (tmp_path / "train/checkpoints").exists()
 
 

@@ -18,10 +18,10 @@ pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
 ENV = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
 
 
-def fast_train(*flags: str, cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
+def fast_train(*flags: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "lerobot_primenet.fast_train", *flags],
-        check=check,
+        check=True,
         env=ENV,
         cwd=cwd,
         capture_output=True,
@@ -48,8 +48,9 @@ def stop_after(checkpoints: Path, step_dir: str) -> None:
     (checkpoints / "last").symlink_to(step_dir)
 
 
-def test_fast_train_resumes_to_the_same_weights_and_log(tmp_path):
+def test_fast_train_resumes_to_the_same_weights_and_log(tmp_path, monkeypatch):
     from conftest import make_dataset
+    from primenet_test_utils import lerobot_script
 
     make_dataset(tmp_path / "dataset", n_episodes=2, episode_length=20)
     flags = [
@@ -86,15 +87,12 @@ def test_fast_train_resumes_to_the_same_weights_and_log(tmp_path):
 
     # a finished run has nothing to resume; a lerobot-train checkpoint (no sampler state) is refused
     finished = tmp_path / "straight/checkpoints/000006/pretrained_model/train_config.json"
-    refused = fast_train(f"--config_path={finished}", "--resume=true", cwd=tmp_path, check=False)
-    assert refused.returncode != 0 and "Nothing to resume: the checkpoint is at step 6" in refused.stderr
+    with pytest.raises(ValueError, match="Nothing to resume: the checkpoint is at step 6"):
+        lerobot_script(monkeypatch, "primenet-train-fast", [f"--config_path={finished}", "--resume=true"])
     (tmp_path / "stopped/checkpoints/000003/training_state/fast_train_sampler_rng.safetensors").unlink()
     stop_after(tmp_path / "stopped/checkpoints", "000003")
-    refused = fast_train(f"--config_path={config}", "--resume=true", cwd=tmp_path, check=False)
-    assert (
-        refused.returncode != 0
-        and "only checkpoints written by lerobot_primenet.fast_train" in refused.stderr
-    )
+    with pytest.raises(Exception, match="only checkpoints written by lerobot_primenet.fast_train"):
+        lerobot_script(monkeypatch, "primenet-train-fast", [f"--config_path={config}", "--resume=true"])
 
 
 def test_sweep_resumes_a_run_stopped_mid_training(tmp_path, monkeypatch):
