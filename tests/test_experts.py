@@ -75,12 +75,47 @@ def test_expert_training_smoke_resume_and_export(tmp_path):
         "--run_dir",
         str(tmp_path / "run"),
     ]
+    run = tmp_path / "run"
     train(parse_args([*common, "--total_steps", "200"]))
-    assert json.loads((tmp_path / "run/state.json").read_text())["steps"] == 200
+    assert json.loads((run / "state.json").read_text())["steps"] == 200
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
+        "model_200_steps.zip",
+        "model_replay_buffer_200_steps.pkl",
+    ]  # the latest only
     train(parse_args([*common, "--total_steps", "300"]))  # resumes from the 200-step checkpoint
-    rows = list(csv.reader(open(tmp_path / "run/learning_curve.csv")))
+    rows = list(csv.reader(open(run / "learning_curve.csv")))
     assert [int(r[0]) for r in rows] == [100, 200, 300]
-    card = json.loads((tmp_path / "run/expert.json").read_text())
+    assert np.load(run / "evaluations.npz")["timesteps"].tolist() == [100, 200, 300]
+    card = json.loads((run / "expert.json").read_text())
     assert card["eval_episodes"] == 2 and set(card["selected_from"]) == {"final", "best_snapshot"}
-    assert card["steps"] in (100, 200, 300) and (tmp_path / "run/learning_curve.png").exists()
+    assert card["steps"] in (100, 200, 300) and (run / "learning_curve.png").exists()
+    Expert.load(run / "expert")(np.zeros(11, dtype=np.float32))
+
+    # a run directory in the layout before SB3's CheckpointCallback resumes too, and moves to the new one
+    (run / "checkpoints/model_300_steps.zip").rename(run / "checkpoint.zip")
+    (run / "checkpoints/model_replay_buffer_300_steps.pkl").rename(run / "replay_buffer.pkl")
+    state = json.loads((run / "state.json").read_text())
+    (run / "state.json").write_text(json.dumps({"steps": 300, "wall_time_s": state["wall_time_s"]}))
+    train(parse_args([*common, "--total_steps", "400"]))
+    assert [int(r[0]) for r in csv.reader(open(run / "learning_curve.csv"))] == [100, 200, 300, 400]
+    assert not (run / "checkpoint.zip").exists() and not (run / "replay_buffer.pkl").exists()
+    assert json.loads((run / "state.json").read_text())["steps"] == 400
+    assert json.loads((run / "state.json").read_text())["wall_time_s"] > state["wall_time_s"]
+
+
+def test_ppo_with_the_zoo_preset_resumes_with_its_normalisation(tmp_path):
+    """On-policy, with ``VecNormalize``: its statistics are checkpointed beside the model and resumed."""
+    import csv
+
+    from lerobot_primenet.experts.train import parse_args, train
+
+    common = ["--env=Hopper-v5", "--algo=ppo", "--preset=zoo", "--eval_every=512", "--eval_episodes=1"]
+    common += ["--final_eval_episodes=1", "--checkpoint_every=512", f"--run_dir={tmp_path / 'run'}"]
+    train(parse_args([*common, "--total_steps=1024"]))
+    train(parse_args([*common, "--total_steps=1536"]))
+    assert sorted(p.name for p in (tmp_path / "run/checkpoints").iterdir()) == [
+        "model_1536_steps.zip",
+        "model_vecnormalize_1536_steps.pkl",
+    ]
+    assert [int(r[0]) for r in csv.reader(open(tmp_path / "run/learning_curve.csv"))] == [512, 1024, 1536]
     Expert.load(tmp_path / "run/expert")(np.zeros(11, dtype=np.float32))

@@ -95,6 +95,10 @@ class Expert:
         action = action.numpy()
         return action[0] if np.ndim(true_observation) == 1 else action
 
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """stable-baselines3's policy interface (always deterministic), so ``evaluate_policy`` runs it."""
+        return self(observation), None
+
     @classmethod
     def load(cls, path: str | Path) -> Expert:
         """Load ``<path>.safetensors`` + ``<path>.json`` (``path`` without suffix, or either file)."""

@@ -6,15 +6,16 @@
 (``python -m lerobot_primenet.experts.train`` is the same command; ``--config_path`` reads the fields
 from a file.)
 
-A run directory (default ``eval/runs/experts/<env>-<algo>-s<seed>``) holds ``checkpoint.zip`` plus
-the replay buffer, written every ``--checkpoint_every`` steps; running the same command again resumes
-from it, so an interrupted training continues where it stopped. Every
-``--eval_every`` steps the deterministic policy is evaluated and a row is appended to
-``learning_curve.csv`` (plotted to ``learning_curve.png``). At the end the policy weights alone are
-exported as ``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps, seed, wall time,
-20-episode return, actor architecture); ``--ship=true`` also copies them into the package. Because SAC's
-return can drop between evaluations (Hopper), the best-evaluated actor is kept as ``best_expert`` and
-the better of it and the final actor over the 20 held-out episodes is the one exported.
+A run directory (default ``eval/runs/experts/<env>-<algo>-s<seed>``) holds the last resumable checkpoint
+under ``checkpoints/`` (stable-baselines3's ``CheckpointCallback``: model, replay buffer, ``VecNormalize``
+statistics), written every ``--checkpoint_every`` steps; running the same command again resumes from it,
+so an interrupted training continues where it stopped. Every ``--eval_every`` steps SB3's
+``EvalCallback`` evaluates the deterministic policy and a row is appended to ``learning_curve.csv``
+(plotted to ``learning_curve.png``). At the end the policy weights alone are exported as
+``expert.safetensors`` + ``expert.json`` (the card: algorithm, steps, seed, wall time, 20-episode return,
+actor architecture); ``--ship=true`` also copies them into the package. Because SAC's return can drop
+between evaluations (Hopper), the best-evaluated actor is kept as ``best_expert`` and the better of it and
+the final actor over the 20 held-out episodes is the one exported.
 
 ``--preset=zoo`` takes rl-baselines3-zoo's tuned hyper-parameters for the task (PPO: observation and
 reward normalisation with ``VecNormalize``, whose observation statistics are baked into the exported
@@ -35,7 +36,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO, SAC, TD3
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from torch import nn
@@ -194,72 +197,150 @@ def resolve_preset(args: ExpertArgs) -> tuple[dict, bool]:
 def evaluate(
     act, env_id: str, episodes: int, seed: int, env_kwargs: dict | None = None
 ) -> tuple[float, float]:
-    """Mean and std of the return of ``act`` (an SB3 model, deterministic, or any obs -> action
-    callable such as an exported :class:`Expert`) over ``episodes`` seeded episodes."""
-    if hasattr(act, "predict"):
-        model = act
-        act = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
-    env = gym.make(env_id, **(env_kwargs or {}))
-    returns = []
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        done, total = False, 0.0
-        while not done:
-            action = act(obs)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-        returns.append(total)
+    """Mean and std of the deterministic return of ``act`` (an SB3 model or an exported :class:`Expert`)
+    over ``episodes`` episodes of an env seeded with ``seed``."""
+    env = DummyVecEnv([lambda: Monitor(gym.make(env_id, **(env_kwargs or {})))])
+    env.seed(seed)
+    mean, std = evaluate_policy(act, env, n_eval_episodes=episodes, deterministic=True)
     env.close()
-    return float(np.mean(returns)), float(np.std(returns))
+    return float(mean), float(std)
 
 
-class ProgressCheckpointEval(BaseCallback):
-    """tqdm progress, periodic evaluation to CSV and periodic resumable checkpoints."""
+class Progress(BaseCallback):
+    """A tqdm bar over the run's total steps (a resumed run starts where it stopped)."""
 
-    def __init__(self, args: ExpertArgs, run_dir: Path, wall_offset: float):
+    def __init__(self, args: ExpertArgs):
         super().__init__()
-        self.args, self.run_dir = args, run_dir
-        self.wall_offset, self.start = wall_offset, time.time()
+        self.args = args
         self.bar: tqdm | None = None
-        best = run_dir / "best_expert.json"
-        self.best = json.loads(best.read_text())["eval5_return_mean"] if best.exists() else -float("inf")
-
-    def wall_time(self) -> float:
-        return self.wall_offset + time.time() - self.start
 
     def _on_training_start(self) -> None:
-        self.bar = tqdm(
-            total=self.args.total_steps,
-            initial=self.num_timesteps,
-            desc=self.args.env,
-            unit="step",
-            mininterval=10,
-        )
+        total, desc = self.args.total_steps, self.args.env
+        self.bar = tqdm(total=total, initial=self.num_timesteps, desc=desc, unit="step", mininterval=10)
 
     def _on_step(self) -> bool:
         self.bar.update(self.model.n_envs)
-        step = self.num_timesteps
-        if step % self.args.eval_every == 0:
-            # The exported actor is what gets shipped, normalisation included: evaluate exactly that.
-            current = export(self.model, self.args, {"steps": step}, self.run_dir / "current_expert")
-            mean, std = evaluate(
-                current, self.args.env, self.args.eval_episodes, seed=10_000, env_kwargs=self.args.env_kwargs
-            )
-            with open(self.run_dir / "learning_curve.csv", "a", newline="") as f:
-                csv.writer(f).writerow([step, f"{mean:.2f}", f"{std:.2f}", f"{self.wall_time():.1f}"])
-            self.bar.set_postfix(eval_return=f"{mean:.0f}")
-            plot_learning_curve(self.run_dir)
-            if mean > self.best:  # SAC on Hopper is unstable: keep the best evaluated actor
-                self.best = mean
-                card = {"steps": step, "eval5_return_mean": mean}
-                export(self.model, self.args, card, self.run_dir / "best_expert")
-        if step % self.args.checkpoint_every == 0:
-            save_checkpoint(self.model, self.run_dir, step, self.wall_time())
         return True
 
     def _on_training_end(self) -> None:
         self.bar.close()
+
+
+class WallClock:
+    """Training wall time, across resumes."""
+
+    def __init__(self, offset: float):
+        self.offset, self.start = offset, time.time()
+
+    def __call__(self) -> float:
+        return self.offset + time.time() - self.start
+
+
+class LearningCurveRow(BaseCallback):
+    """After each of ``EvalCallback``'s evaluations: a row of ``learning_curve.csv`` (step, mean, std,
+    wall time) and the plot."""
+
+    def __init__(self, run_dir: Path, clock: WallClock, progress: Progress):
+        super().__init__()
+        self.run_dir, self.clock, self.progress = run_dir, clock, progress
+
+    def _on_step(self) -> bool:
+        returns = self.parent.evaluations_results[-1]
+        mean, std = float(np.mean(returns)), float(np.std(returns))
+        with open(self.run_dir / "learning_curve.csv", "a", newline="") as f:
+            csv.writer(f).writerow([self.num_timesteps, f"{mean:.2f}", f"{std:.2f}", f"{self.clock():.1f}"])
+        self.progress.bar.set_postfix(eval_return=f"{mean:.0f}")
+        plot_learning_curve(self.run_dir)
+        return True
+
+
+class ExportBest(BaseCallback):
+    """On ``EvalCallback``'s new best: export that actor as ``best_expert`` (SAC's return on Hopper can
+    drop between evaluations, so the best one is kept)."""
+
+    def __init__(self, args: ExpertArgs, run_dir: Path):
+        super().__init__()
+        self.args, self.run_dir = args, run_dir
+
+    def _on_step(self) -> bool:
+        card = {"steps": self.num_timesteps, "eval5_return_mean": self.parent.best_mean_reward}
+        export(self.model, self.args, card, self.run_dir / "best_expert")
+        return True
+
+
+class ResumableCheckpoint(CheckpointCallback):
+    """SB3's checkpoint (model, replay buffer, ``VecNormalize`` statistics) under ``run_dir/checkpoints``,
+    then ``state.json`` (its step and the wall time so far, written last) and the previous checkpoint's
+    files removed: only the latest is kept (an off-policy replay buffer is hundreds of MB)."""
+
+    PREFIX = "model"
+
+    def __init__(self, every: int, run_dir: Path, clock: WallClock):
+        super().__init__(
+            every, str(run_dir / "checkpoints"), self.PREFIX, save_replay_buffer=True, save_vecnormalize=True
+        )
+        self.run_dir, self.clock = run_dir, clock
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            super()._on_step()
+            self._keep_only_the_latest()
+        return True
+
+    def save_now(self) -> None:
+        """A checkpoint at the current step, whatever ``every`` is (the end of training)."""
+        every, self.save_freq = self.save_freq, 1
+        try:
+            super()._on_step()
+        finally:
+            self.save_freq = every
+        self._keep_only_the_latest()
+
+    def _keep_only_the_latest(self) -> None:
+        step = self.num_timesteps
+        state = {"steps": step, "wall_time_s": self.clock(), "checkpoint": f"{self.PREFIX}_{step}_steps"}
+        (self.run_dir / "state.json").write_text(json.dumps(state))
+        for path in Path(self.save_path).iterdir():
+            if not path.name.endswith(f"_{step}_steps{path.suffix}"):
+                path.unlink()
+        for name in LEGACY_CHECKPOINT.values():
+            (self.run_dir / name).unlink(missing_ok=True)
+
+
+# the checkpoint layout before ResumableCheckpoint: model, replay buffer and statistics in the run directory
+LEGACY_CHECKPOINT = {
+    "model": "checkpoint.zip",
+    "buffer": "replay_buffer.pkl",
+    "normalize": "vec_normalize.pkl",
+}
+
+
+def load_checkpoint(algo, run_dir: Path, env, normalize: bool):
+    """The model (and env) of the run's last checkpoint, its step and the wall time spent up to it; None
+    when there is none. Reads ResumableCheckpoint's layout and the one before it."""
+    state_file = run_dir / "state.json"
+    if not state_file.exists():
+        return None
+    state = json.loads(state_file.read_text())
+    if "checkpoint" in state:
+        stem = run_dir / "checkpoints" / state["checkpoint"]
+        prefix, suffix = (
+            f"{ResumableCheckpoint.PREFIX}_",
+            stem.name.removeprefix(f"{ResumableCheckpoint.PREFIX}_"),
+        )
+        model_file = stem.with_suffix(".zip")
+        buffer_file = stem.parent / f"{prefix}replay_buffer_{suffix}.pkl"
+        normalize_file = stem.parent / f"{prefix}vecnormalize_{suffix}.pkl"
+    else:
+        model_file, buffer_file, normalize_file = (run_dir / name for name in LEGACY_CHECKPOINT.values())
+    if not model_file.exists():
+        return None
+    if normalize:
+        env = VecNormalize.load(str(normalize_file), env)
+    model = algo.load(model_file, env=env)
+    if hasattr(model, "replay_buffer") and buffer_file.exists():
+        model.load_replay_buffer(buffer_file)
+    return model, state["steps"], state["wall_time_s"]
 
 
 def export(model, args: ExpertArgs, card: dict, stem: Path) -> Expert:
@@ -268,17 +349,6 @@ def export(model, args: ExpertArgs, card: dict, stem: Path) -> Expert:
     normalizer = vec if isinstance(vec, VecNormalize) else None
     card = {"env": args.env, "env_kwargs": args.env_kwargs, "algo": args.algo, **card}
     return export_sb3_actor(model, gym.make(args.env, **args.env_kwargs), card, stem, normalizer)
-
-
-def save_checkpoint(model, run_dir: Path, step: int, wall_time: float) -> None:
-    """Write model + replay buffer (or normalisation statistics) atomically enough: the state file is
-    written last."""
-    model.save(run_dir / "checkpoint.zip")
-    if hasattr(model, "replay_buffer"):
-        model.save_replay_buffer(run_dir / "replay_buffer.pkl")
-    if isinstance(model.get_env(), VecNormalize):
-        model.get_env().save(str(run_dir / "vec_normalize.pkl"))
-    (run_dir / "state.json").write_text(json.dumps({"steps": step, "wall_time_s": wall_time}))
 
 
 def plot_learning_curve(run_dir: Path) -> None:
@@ -302,6 +372,38 @@ def plot_learning_curve(run_dir: Path) -> None:
     plt.close(fig)
 
 
+def training_callbacks(args: ExpertArgs, run_dir: Path, model, clock: WallClock, checkpoint) -> CallbackList:
+    """Progress, evaluation (learning curve, best actor) and checkpoints. The evaluation env is wrapped
+    like the training env (``VecNormalize`` frozen, rewards unnormalised), as ``EvalCallback`` needs; its
+    best-so-far return carries over a resume."""
+    eval_env = DummyVecEnv([lambda: Monitor(gym.make(args.env, **args.env_kwargs))])
+    eval_env.seed(10_000)
+    if isinstance(model.get_env(), VecNormalize):
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
+    progress = Progress(args)
+    evaluation = EvalCallback(
+        eval_env,
+        callback_on_new_best=ExportBest(args, run_dir),
+        callback_after_eval=LearningCurveRow(run_dir, clock, progress),
+        n_eval_episodes=args.eval_episodes,
+        eval_freq=args.eval_every,
+        log_path=str(run_dir),
+        deterministic=True,
+        verbose=0,
+    )
+    best = run_dir / "best_expert.json"
+    if best.exists():
+        evaluation.best_mean_reward = json.loads(best.read_text())["eval5_return_mean"]
+    log = run_dir / "evaluations.npz"
+    if log.exists():  # EvalCallback rewrites the whole log at each evaluation: start from what it held
+        earlier = np.load(log)
+        kept = earlier["timesteps"] <= model.num_timesteps
+        evaluation.evaluations_timesteps = earlier["timesteps"][kept].tolist()
+        evaluation.evaluations_results = earlier["results"][kept].tolist()
+        evaluation.evaluations_length = earlier["ep_lengths"][kept].tolist()
+    return CallbackList([progress, evaluation, checkpoint])
+
+
 def train(args: ExpertArgs) -> Path:
     torch.set_num_threads(args.torch_threads)
     run_dir = Path(args.run_dir or f"eval/runs/experts/{args.env}-{args.algo}-s{args.seed}")
@@ -310,40 +412,42 @@ def train(args: ExpertArgs) -> Path:
     kwargs, normalize = resolve_preset(args)
     env = DummyVecEnv([lambda: gym.make(args.env, **args.env_kwargs)])
     env.seed(args.seed)
-    state_file = run_dir / "state.json"
-    wall_offset = 0.0
-    if state_file.exists() and (run_dir / "checkpoint.zip").exists():
-        state = json.loads(state_file.read_text())
-        if normalize:
-            env = VecNormalize.load(str(run_dir / "vec_normalize.pkl"), env)
-        model = algo.load(run_dir / "checkpoint.zip", env=env)
-        model.action_noise = action_noise(args, env)
-        if hasattr(model, "replay_buffer") and (run_dir / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(run_dir / "replay_buffer.pkl")
-        wall_offset = state["wall_time_s"]
+    resumed = load_checkpoint(algo, run_dir, env, normalize)
+    if resumed is not None:
+        model, step, wall_offset = resumed
+        if args.algo != "ppo":
+            model.action_noise = action_noise(args, model.get_env())
         # Drop learning-curve rows written after the checkpoint (they would be repeated).
         curve = run_dir / "learning_curve.csv"
         if curve.exists():
-            rows = [r for r in csv.reader(open(curve)) if int(float(r[0])) <= state["steps"]]
+            rows = [r for r in csv.reader(open(curve)) if int(float(r[0])) <= step]
             with open(curve, "w", newline="") as f:
                 csv.writer(f).writerows(rows)
         print(f"resuming {run_dir} from step {model.num_timesteps}")
     else:
+        wall_offset = 0.0
         if args.algo != "ppo":  # off-policy
             kwargs.setdefault("learning_starts", args.learning_starts)
             kwargs.setdefault("buffer_size", args.total_steps)  # keep every transition, no bigger
+            kwargs.setdefault("action_noise", action_noise(args, env))
         if normalize:
             env = VecNormalize(env, gamma=kwargs.get("gamma", 0.99))
-        kwargs.setdefault("action_noise", action_noise(args, env))
         model = algo("MlpPolicy", env, seed=args.seed, verbose=0, **kwargs)
         (run_dir / "args.json").write_text(json.dumps(asdict(args), indent=2))
+    clock = WallClock(wall_offset)
+    checkpoint = ResumableCheckpoint(args.checkpoint_every, run_dir, clock)
     remaining = args.total_steps - model.num_timesteps
-    callback = ProgressCheckpointEval(args, run_dir, wall_offset)
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=False)
-        save_checkpoint(model, run_dir, model.num_timesteps, callback.wall_time())
+        model.learn(
+            total_timesteps=remaining,
+            callback=training_callbacks(args, run_dir, model, clock, checkpoint),
+            reset_num_timesteps=False,
+        )
+        state = run_dir / "state.json"
+        if not state.exists() or json.loads(state.read_text())["steps"] != model.num_timesteps:
+            checkpoint.save_now()
     # Candidates: the final actor and the best-evaluated snapshot; the better one over
-    # `final_eval_episodes` held-out seeds is exported (and shipped with --ship).
+    # `final_eval_episodes` episodes that no evaluation during training saw is exported (and shipped).
     final = export(model, args, {"steps": int(model.num_timesteps)}, run_dir / "final_expert")
     candidates = {"final": final}
     if (run_dir / "best_expert.json").exists():
@@ -360,7 +464,7 @@ def train(args: ExpertArgs) -> Path:
         "algo": args.algo,
         "steps": int(candidates[chosen].card["steps"]),
         "seed": args.seed,
-        "wall_time_s": round(json.loads(state_file.read_text())["wall_time_s"], 1),
+        "wall_time_s": round(json.loads((run_dir / "state.json").read_text())["wall_time_s"], 1),
         "eval_episodes": args.final_eval_episodes,
         "eval_return_mean": round(mean, 1),
         "eval_return_std": round(std, 1),
