@@ -19,8 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
+import pandas as pd
 
 from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.tables import markdown_lines
 
 BIN = Path(sys.executable).parent
 
@@ -102,12 +104,18 @@ def main(argv: list[str] | None = None) -> None:
     lines = [
         f"`lerobot-eval` on {args.task}, {args.episodes} episodes, batch {args.batch_size}, 128x128 frames",
         "",
-        "| rendering | wall time (s) | eval_s (s) | avg return |",
-        "|---|---|---|---|",
     ]
-    for r in rows:
-        name = label.get(r["render_every"], f"every {r['render_every']}th frame")
-        lines.append(f"| {name} | {r['wall_s']} | {r['eval_s']} | {r['avg_sum_reward']:.1f} |")
+    table_rows = [
+        [
+            label.get(r["render_every"], f"every {r['render_every']}th frame"),
+            r["wall_s"],
+            r["eval_s"],
+            f"{r['avg_sum_reward']:.1f}",
+        ]
+        for r in rows
+    ]
+    columns = ["rendering", "wall time (s)", "eval_s (s)", "avg return"]
+    lines += markdown_lines(pd.DataFrame(table_rows, columns=columns).astype(str))
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)

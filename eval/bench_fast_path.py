@@ -20,8 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import draccus
+import pandas as pd
 
 from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.tables import markdown_lines
 
 BIN = Path(sys.executable).parent
 
@@ -104,9 +106,12 @@ def main(argv: list[str] | None = None) -> None:
                 f"Training throughput, {args.policy} on {args.frames} Hopper frames, batch {args.batch_size} "
                 f"(lerobot-train with {args.num_workers} loader workers; {threads}), one run",
                 "",
-                "| trainer | samples/s |",
-                "|---|---|",
-                *[f"| {name} | {row['samples_per_s']:.0f} |" for name, row in rows.items()],
+                *markdown_lines(
+                    pd.DataFrame(
+                        [[name, f"{row['samples_per_s']:.0f}"] for name, row in rows.items()],
+                        columns=["trainer", "samples/s"],
+                    )
+                ),
                 "",
                 f"fast path / lerobot-train = **{ratio:.1f}x**",
                 "",

@@ -20,10 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import draccus
+import pandas as pd
 import torch
 from torch.utils.data import default_collate
 
 from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.tables import markdown_lines
 from lerobot_primenet.policies import METHODS
 
 ENVS = ("mujoco_pomdp", "urban_driving")
@@ -143,11 +145,14 @@ def main(argv: list[str] | None = None) -> dict:
         f"Training speed on {args.task} (batch {args.batch_size}, {total_steps} optimisation steps each, "
         f"{args.threads} thread, interleaved rounds, one run)",
         "",
-        f"| method | steps/s | relative to {base} | parameters |",
-        "|---|---|---|---|",
     ]
-    for m, r in results.items():
-        lines.append(f"| {m} | {r['steps_per_s']:.0f} | {r['relative_to_' + base]:.2f} | {r['parameters']} |")
+    rows = [
+        [m, f"{r['steps_per_s']:.0f}", f"{r['relative_to_' + base]:.2f}", r["parameters"]]
+        for m, r in results.items()
+    ]
+    lines += markdown_lines(
+        pd.DataFrame(rows, columns=["method", "steps/s", f"relative to {base}", "parameters"])
+    )
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -20,6 +20,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
+import pandas as pd
+
+from lerobot_primenet.common.tables import markdown_lines
 
 BIN = Path(sys.executable).parent
 METHODS = [
@@ -143,9 +146,12 @@ def main(argv: list[str] | None = None) -> None:
         f"(recorded in {record_s:.0f} s); {args.steps} lerobot-train steps, batch 64, seed {args.seed}; "
         f"{args.episodes} lerobot-eval episodes\n"
     )
-    print("| method | avg return | success % | train wall s | eval wall s |\n|---|---|---|---|---|")
-    for name, avg_return, success, train_s, eval_s in rows:
-        print(f"| {name} | {avg_return:.1f} | {success:.0f} | {train_s:.0f} | {eval_s:.0f} |")
+    cells = [
+        [name, f"{avg_return:.1f}", f"{success:.0f}", f"{train_s:.0f}", f"{eval_s:.0f}"]
+        for name, avg_return, success, train_s, eval_s in rows
+    ]
+    columns = ["method", "avg return", "success %", "train wall s", "eval wall s"]
+    print("\n".join(markdown_lines(pd.DataFrame(cells, columns=columns))))
     print(f"\noutputs: {out}")
 
 

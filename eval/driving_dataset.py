@@ -18,9 +18,11 @@ from pathlib import Path
 
 import draccus
 import numpy as np
+import pandas as pd
 import torch
 
 from lerobot_primenet.common.provenance import provenance, write_result
+from lerobot_primenet.common.tables import markdown_lines
 from lerobot_primenet.datasets import expert_actor, record_dataset
 from lerobot_primenet.envs import UrbanDrivingEnv
 from lerobot_primenet.envs.configuration_urban_driving import DRIVING_DART_NOISE as DRIVING_DART
@@ -133,13 +135,12 @@ def main(argv: list[str] | None = None) -> dict:
         f"Storage, {args.storage_frames} frames each, loading {args.load_samples} random 7-frame windows through "
         "LeRobotDataset (lerobot-train's path; video decoded with PyAV, torchcodec cannot load here):",
         "",
-        "| storage | record s | MiB | 7-frame samples/s |",
-        "|---|---|---|---|",
     ]
-    for name, s in storage.items():
-        lines.append(
-            f"| {name} | {s['record_s']:.0f} | {s['bytes'] / 2**20:.1f} | {s['load_samples_per_s']:.0f} |"
-        )
+    rows = [
+        [name, f"{s['record_s']:.0f}", f"{s['bytes'] / 2**20:.1f}", f"{s['load_samples_per_s']:.0f}"]
+        for name, s in storage.items()
+    ]
+    lines += markdown_lines(pd.DataFrame(rows, columns=["storage", "record s", "MiB", "7-frame samples/s"]))
     lines += [
         "",
         f"Faster to load through LeRobotDataset here: {faster}. The recorder stores PNG images unless given "

@@ -17,9 +17,11 @@ from pathlib import Path
 
 import draccus
 import numpy as np
+import pandas as pd
 from tqdm import tqdm
 
 from lerobot_primenet.common.provenance import provenance, write_result
+from lerobot_primenet.common.tables import markdown_lines
 from lerobot_primenet.datasets.recording import DARTNoise
 from lerobot_primenet.envs.configuration_urban_driving import DRIVING_DART_NOISE as DEFAULT_NOISE
 from lerobot_primenet.envs.urban_driving import TRAFFIC_LEVELS, make_urban_driving_env
@@ -80,6 +82,35 @@ def run_level(
     }
 
 
+EXPERT_COLUMNS = [
+    "traffic",
+    "noise",
+    "success %",
+    "outcomes",
+    "stops / route",
+    "red-light violations",
+    "progress %",
+    "steps / route",
+    "env steps/s",
+]
+
+
+def table_row(key: str, r: dict) -> list:
+    """One row of the expert's table: a (traffic, noise) setting's ``run_level`` summary."""
+    traffic, noise = key.split("/")
+    return [
+        traffic,
+        noise,
+        f"{r['success_pct']:.0f}",
+        ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items())),
+        f"{r['stops_per_route']:.2f}",
+        str(r["red_light_violations"]),
+        f"{r['progress_pct']:.1f}",
+        f"{r['steps_per_route']:.0f}",
+        f"{r['env_steps_per_s']:.0f}",
+    ]
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = draccus.parse(DrivingExpertArgs, args=argv)
     if args.light_mode not in LIGHT_MODES:
@@ -103,16 +134,8 @@ def main(argv: list[str] | None = None) -> dict:
         f"{args.episodes} held-out routes "
         f"per row; noisy = DART bursts on {args.noise_fraction:.0%} of steps, std {args.noise_std}.",
         "",
-        "| traffic | noise | success % | outcomes | stops / route | red-light violations | progress % | steps / route | env steps/s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        *markdown_lines(pd.DataFrame([table_row(key, r) for key, r in rows.items()], columns=EXPERT_COLUMNS)),
     ]
-    for key, r in rows.items():
-        traffic, noise = key.split("/")
-        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(r["outcomes"].items()))
-        lines.append(
-            f"| {traffic} | {noise} | {r['success_pct']:.0f} | {outcomes} | {r['stops_per_route']:.2f} | "
-            f"{r['red_light_violations']} | {r['progress_pct']:.1f} | {r['steps_per_route']:.0f} | {r['env_steps_per_s']:.0f} |"
-        )
     lines += [
         "",
         f"env steps/s: time inside env.step (3 simulation steps + the {args.frame_height}x128 observation "

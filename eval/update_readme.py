@@ -33,8 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import draccus
+import pandas as pd
 
 from lerobot_primenet.bench.verdict import is_sweep as sweep_results
+from lerobot_primenet.common.tables import markdown_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "eval" / "results"
@@ -144,9 +146,13 @@ def headline(results: Path) -> str:
                 others = {k: mean_std(v, metric) for k, v in rows.items() if k not in (REFERENCE, BASELINE)}
                 best = max(others, key=lambda k: others[k][0]) if others else None
                 rows_out.append(
-                    f"| {sweep} | {f'{bench} {label}'.strip()} | {fmt(*mean_std(rows[REFERENCE], metric))} | "
-                    f"{fmt(*mean_std(rows[BASELINE], metric))} | "
-                    f"{f'{fmt(*others[best])} ({best})' if best else '–'} |"
+                    [
+                        sweep,
+                        f"{bench} {label}".strip(),
+                        fmt(*mean_std(rows[REFERENCE], metric)),
+                        fmt(*mean_std(rows[BASELINE], metric)),
+                        f"{fmt(*others[best])} ({best})" if best else None,
+                    ]
                 )
     lines = []
     if rows_out:
@@ -155,9 +161,11 @@ def headline(results: Path) -> str:
             + "; ".join(described)
             + ".",
             "",
-            "| sweep | column | PrimeNet | vanilla BC | best other row |",
-            "|---|---|---|---|---|",
-            *rows_out,
+            *markdown_lines(
+                pd.DataFrame(
+                    rows_out, columns=["sweep", "column", "PrimeNet", "vanilla BC", "best other row"]
+                )
+            ),
             "",
         ]
     if is_sweep(load_results(results / PAPER_SWEEP)):
@@ -202,6 +210,18 @@ def budget(cfg: dict) -> str:
     return f"{cfg.get('steps')} steps"
 
 
+BENCHMARK_COLUMNS = [
+    "benchmark",
+    "env",
+    "task / traffic",
+    "observation",
+    "demonstrations",
+    "demonstrator",
+    "env options",
+    "policy flags (every method)",
+]
+
+
 def settings(data: dict) -> list[str]:
     """The settings section of a sweep page, from the config recorded in its results.json."""
     cfg = data["config"]
@@ -213,10 +233,8 @@ def settings(data: dict) -> list[str]:
         f"{cfg.get('eval_episodes')} evaluation episodes (routes per traffic level on driving) per seed. "
         "Flags as recorded in results.json, on top of the defaults of the commit it names.",
         "",
-        "| benchmark | env | task / traffic | observation | demonstrations | demonstrator | env options | "
-        "policy flags (every method) |",
-        "|---|---|---|---|---|---|---|---|",
     ]
+    benchmarks, methods = [], []
     for b in cfg["benchmarks"]:
         driving = b.get("env") == "urban_driving"
         where = ", ".join(b.get("traffic_levels", [])) if driving else b.get("task", "")
@@ -224,18 +242,30 @@ def settings(data: dict) -> list[str]:
         demo = b.get("expert") or b.get("demonstrator", "")
         if b.get("dart_noise_std"):
             demo += f" + DART (std {b['dart_noise_std']}, {b.get('dart_noise_fraction', 1.0):.0%} of steps)"
-        lines.append(
-            f"| {b['name']} | {b.get('env', 'mujoco_pomdp')} | {where} | {obs} | {b.get('frames')} frames | "
-            f"{demo} | {cell(b.get('env_options'))} | {cell(b.get('policy_overrides'))} |"
+        benchmarks.append(
+            [
+                b["name"],
+                b.get("env", "mujoco_pomdp"),
+                where,
+                obs,
+                f"{b.get('frames')} frames",
+                demo,
+                cell(b.get("env_options")),
+                cell(b.get("policy_overrides")),
+            ]
         )
-    lines += ["", "| method | policy type | trainer | flags |", "|---|---|---|---|"]
     for m in cfg["methods"]:
         trainer = m.get("trainer", "fast_train")
         if trainer == "dagger" and m.get("dagger"):
             trainer += f" ({cell(m['dagger'])})"
         flags = dict(m.get("overrides") or {})
         flags.update({f"env.{k}": v for k, v in (m.get("env_overrides") or {}).items()})
-        lines.append(f"| {m['name']} | `{m['policy_type']}` | {trainer} | {cell(flags)} |")
+        methods.append([m["name"], f"`{m['policy_type']}`", trainer, cell(flags)])
+    lines += markdown_lines(pd.DataFrame(benchmarks, columns=BENCHMARK_COLUMNS))
+    lines += [
+        "",
+        *markdown_lines(pd.DataFrame(methods, columns=["method", "policy type", "trainer", "flags"])),
+    ]
     ref = cfg.get("compare_with")
     if ref:
         other = Path(ref["results"]).name
@@ -314,18 +344,26 @@ def results_index(results: Path, docs: Path) -> str:
         "One page per benchmark sweep, generated from its committed result files. A short-budget study is "
         "not the paper's protocol ([paper_protocol.md](../paper_protocol.md)).",
         "",
-        "| sweep | what | kind | config | seeds | training | episodes | commit, date |",
-        "|---|---|---|---|---|---|---|---|",
     ]
+    rows = []
     for sweep in names:
         data = load_results(results / sweep)
         cfg = data["config"]
         title, paragraph = intro(sweep, docs)
-        kind = "short-budget study" if "short-budget study" in paragraph.lower() else "–"
-        lines.append(
-            f"| [`{sweep}`]({sweep}.md) | {title} | {kind} | `{config_path(data)}` | {len(cfg['seeds'])} | "
-            f"{budget(cfg)} | {cfg.get('eval_episodes')} | {data.get('commit', '?')}, {data.get('date', '?')} |"
+        rows.append(
+            [
+                f"[`{sweep}`]({sweep}.md)",
+                title,
+                "short-budget study" if "short-budget study" in paragraph.lower() else None,
+                f"`{config_path(data)}`",
+                len(cfg["seeds"]),
+                budget(cfg),
+                cfg.get("eval_episodes"),
+                f"{data.get('commit', '?')}, {data.get('date', '?')}",
+            ]
         )
+    columns = ["sweep", "what", "kind", "config", "seeds", "training", "episodes", "commit, date"]
+    lines += markdown_lines(pd.DataFrame(rows, columns=columns, dtype=object))
     pending = sorted(
         p.name[: -len(INTRO_SUFFIX)]
         for p in (docs / "results").glob(f"*{INTRO_SUFFIX}")

@@ -17,12 +17,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
 import torch
 from tqdm import tqdm
 
 from ..common.provenance import write_stamped_result
+from ..common.tables import markdown_lines
 from .config import SweepConfig, dataset_name, dataset_root, run_dir
 from .copycat_diagnostics import checkpoint_of, demonstrations, parse_runs_args
+
+COLUMNS = ["benchmark", "method", "seed", "spread per dim", "mean action"]
 
 
 def action_spread(actions: torch.Tensor, demonstrated: torch.Tensor) -> list[float]:
@@ -68,9 +72,8 @@ def main(argv: list[str] | None = None) -> str:
         f"{args.samples} demonstration windows / std of the demonstrated actions, per action dimension "
         "(0 = a constant policy)",
         "",
-        "| benchmark | method | seed | spread per dim | mean action |",
-        "|---|---|---|---|---|",
     ]
+    rows = []
     for bench, method, seed in tqdm(runs, desc="action spread", unit="run"):
         checkpoint = checkpoint_of(run_dir(cfg, bench.name, method.name, seed))
         if checkpoint is None:
@@ -82,7 +85,8 @@ def main(argv: list[str] | None = None) -> str:
         results.setdefault(bench.name, {}).setdefault(method.name, {})[str(seed)] = report
         spread = ", ".join(f"{v:.3f}" for v in report["spread_per_dim"])
         mean = ", ".join(f"{v:.3f}" for v in report["mean_action"])
-        lines.append(f"| {bench.name} | {method.name} | {seed} | {spread} | {mean} |")
+        rows.append([bench.name, method.name, seed, spread, mean])
+    lines += markdown_lines(pd.DataFrame(rows, columns=COLUMNS))
     results_dir = Path(args.results or f"eval/results/action_spread_{Path(args.config).stem}")
     return write_stamped_result(results_dir, "python eval/action_spread.py", argv, results, lines)
 

@@ -22,9 +22,11 @@ from pathlib import Path
 
 import draccus
 import numpy as np
+import pandas as pd
 from tqdm import tqdm
 
 from ..common.provenance import write_stamped_result
+from ..common.tables import markdown_lines, mean_pm_std
 from .config import SweepConfig, dataset_name, dataset_root, run_dir
 
 # report key -> column title; a column is shown when any run has the key
@@ -89,10 +91,28 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
 
 
 def cell(values: list[float], key: str) -> str:
+    """Mean ± std over seeds (ddof=1; the mean alone for one seed), in percent for the PERCENT keys."""
     scale = 100.0 if key in PERCENT else 1.0
     digits = 0 if key in PERCENT else 2
     array = np.array(values) * scale
-    return f"{array.mean():.{digits}f} ± {array.std():.{digits}f}"
+    return mean_pm_std(array.mean(), array.std(ddof=1) if len(array) > 1 else None, digits)
+
+
+def benchmark_lines(bench_name: str, per_method: dict[str, list[dict]]) -> list[str]:
+    """One benchmark's table: a row per method, a column per diagnostic that any of its runs has."""
+    keys = [k for k in COLUMNS if any(k in r for reports in per_method.values() for r in reports)]
+    own = np.mean([r["probe_r2_prev_action_from_current_action"] for rs in per_method.values() for r in rs])
+    rows = [
+        [name, len(reports)]
+        + [cell([r[k] for r in reports], k) if all(k in r for r in reports) else None for k in keys]
+        for name, reports in per_method.items()
+    ]
+    return [
+        "",
+        f"**{bench_name}** (R² of a(t-1) from a(t) alone, the data's own copycat signal: {own:.2f})",
+        "",
+        *markdown_lines(pd.DataFrame(rows, columns=["method", "seeds", *(COLUMNS[k] for k in keys)])),
+    ]
 
 
 @dataclass
@@ -131,20 +151,7 @@ def main(argv: list[str] | None = None) -> str:
         f"({args.samples} windows of each benchmark's demonstrations per run)",
     ]
     for bench_name, per_method in results.items():
-        keys = [k for k in COLUMNS if any(k in r for reports in per_method.values() for r in reports)]
-        own = np.mean(
-            [r["probe_r2_prev_action_from_current_action"] for rs in per_method.values() for r in rs]
-        )
-        lines += [
-            "",
-            f"**{bench_name}** (R² of a(t-1) from a(t) alone, the data's own copycat signal: {own:.2f})",
-            "",
-            "| method | seeds | " + " | ".join(COLUMNS[k] for k in keys) + " |",
-            "|---|---|" + "---|" * len(keys),
-        ]
-        for method_name, reports in per_method.items():
-            cells = [cell([r[k] for r in reports], k) if all(k in r for r in reports) else "–" for k in keys]
-            lines.append(f"| {method_name} | {len(reports)} | " + " | ".join(cells) + " |")
+        lines += benchmark_lines(bench_name, per_method)
     results_dir = Path(args.results or f"eval/results/diagnostics_{Path(args.config).stem}")
     return write_stamped_result(results_dir, "python eval/copycat_diagnostics.py", argv, results, lines)
 

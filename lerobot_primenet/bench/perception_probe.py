@@ -25,6 +25,7 @@ from pathlib import Path
 
 import draccus
 import numpy as np
+import pandas as pd
 import torch
 from lerobot.datasets import LeRobotDataset
 from torch import nn
@@ -32,6 +33,7 @@ from tqdm import trange
 
 from ..common.backbones import ImageEncoder
 from ..common.provenance import write_stamped_result
+from ..common.tables import markdown_lines
 from ..envs.urban_driving_spec import IMAGE_KEY, PRIVILEGED_FEATURES
 from ..fast_data import InMemoryWindows
 from ..tasks.urban_driving import EXPERT_STATE_KEY
@@ -157,12 +159,15 @@ def main(argv: list[str] | None = None) -> str:
         f"({cfg.held_out:.0%} of the episodes), {cfg.steps} Adam steps per input. Shortcut inputs: "
         f"{', '.join(SHORTCUT_TARGETS)}; causes: the rest.",
         "",
-        "| input | " + " | ".join(names) + " |",
-        "|---|" + "---|" * len(names),
     ]
-    for name, scores in result["r2"].items():
-        label = f"{cfg.history}-frame stack" if name == "stack" else "last frame"
-        lines.append(f"| {label} | " + " | ".join(f"{scores[n]:.2f}" for n in names) + " |")
+    rows = [
+        [
+            f"{cfg.history}-frame stack" if name == "stack" else "last frame",
+            *(f"{scores[n]:.2f}" for n in names),
+        ]
+        for name, scores in result["r2"].items()
+    ]
+    lines += markdown_lines(pd.DataFrame(rows, columns=["input", *names]))
     folder = cfg.results or f"eval/results/perception_probe_{Path(cfg.dataset_root).name}"
     return write_stamped_result(
         Path(folder), "python eval/perception_probe.py", argv, {**result, "config": asdict(cfg)}, lines

@@ -25,10 +25,12 @@ from pathlib import Path
 
 import draccus
 import numpy as np
+import pandas as pd
 import torch
 from torch import nn
 
 from ..common.provenance import provenance
+from ..common.tables import markdown_lines, mean_pm_std
 
 ZETAS = {"0": lambda x: torch.zeros_like(x), "x^4": lambda x: x**4, "x^5": lambda x: x**5}
 REGIONS = {"iid": (0.0, 1.0), "ood": (1.0, 2.0)}
@@ -102,7 +104,8 @@ def run(args: ToyArgs) -> dict:
         results[zeta] = {
             k: {
                 "mean": float(np.mean([r[k] for r, _ in per_seed])),
-                "std": float(np.std([r[k] for r, _ in per_seed])),
+                "std": float(np.std([r[k] for r, _ in per_seed], ddof=1)) if args.seeds > 1 else None,
+                "per_seed": [r[k] for r, _ in per_seed],
             }
             for k in keys
         }
@@ -110,24 +113,28 @@ def run(args: ToyArgs) -> dict:
     return {"rmse": results, "curves": curves, "grid": grid.tolist()}
 
 
+PAPER_TABLE_1 = {  # RMSE (I.I.D. f1, I.I.D. f2, O.O.D. f1, O.O.D. f2)
+    "0": (0.101, 0.121, 18.126, 8.838),
+    "x^4": (0.100, 0.122, 9.062, 0.258),
+    "x^5": (0.100, 0.122, 0.243, 9.075),
+}
+RMSE_COLUMNS = {"iid_f1": "I.I.D. f1", "iid_f2": "I.I.D. f2", "ood_f1": "O.O.D. f1", "ood_f2": "O.O.D. f2"}
+
+
 def table_markdown(rmse: dict, seeds: int) -> str:
+    rows = [
+        [zeta]
+        + [
+            f"{mean_pm_std(row[k]['mean'], row[k]['std'], 3)} ({paper})"
+            for k, paper in zip(RMSE_COLUMNS, PAPER_TABLE_1[zeta], strict=True)
+        ]
+        for zeta, row in rmse.items()
+    ]
     lines = [
         f"RMSE of the 1-D regression (mean ± std over {seeds} seeds; paper's table 1 in brackets)",
         "",
-        "| zeta | I.I.D. f1 | I.I.D. f2 | O.O.D. f1 | O.O.D. f2 |",
-        "|---|---|---|---|---|",
+        *markdown_lines(pd.DataFrame(rows, columns=["zeta", *RMSE_COLUMNS.values()])),
     ]
-    paper = {
-        "0": (0.101, 0.121, 18.126, 8.838),
-        "x^4": (0.100, 0.122, 9.062, 0.258),
-        "x^5": (0.100, 0.122, 0.243, 9.075),
-    }
-    for zeta, row in rmse.items():
-        cells = [
-            f"{row[k]['mean']:.3f} ± {row[k]['std']:.3f} ({p})"
-            for k, p in zip(("iid_f1", "iid_f2", "ood_f1", "ood_f2"), paper[zeta], strict=True)
-        ]
-        lines.append(f"| {zeta} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
