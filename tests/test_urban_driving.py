@@ -122,6 +122,33 @@ def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar():
     assert (frames[RED][road_top + 1 : road_top + 10, x] >= 250).all()
 
 
+def test_camera_noise_and_lighting_change_the_frames_and_not_the_route():
+    options = {"traffic": "regular", "signals": "heads", "frame_height": 40}
+    plain = make_urban_driving_env(**options)
+    camera = make_urban_driving_env(**options, pixel_noise_std=8.0, lighting_jitter=0.3)
+    a, plain_infos = rollout(plain, 5, expert_policy, steps=10)
+    b, camera_infos = rollout(camera, 5, expert_policy, steps=10)
+    same_route = [i["true_observation"].tolist() for i in plain_infos]
+    assert [i["true_observation"].tolist() for i in camera_infos] == same_route
+    assert not np.array_equal(a, b) and b.dtype == np.uint8
+    assert np.array_equal(rollout(camera, 5, expert_policy, steps=10)[0], b)  # seeded: reproducible
+    # sensor noise: the same scene rendered twice differs, by about the noise's std
+    noisy = make_urban_driving_env(**options, pixel_noise_std=8.0)
+    noisy.reset(seed=1)
+    first, second = noisy.render_frame().astype(float), noisy.render_frame().astype(float)
+    assert 6.0 < np.std(first - second) / np.sqrt(2) < 9.0
+    # lighting: one gain per route, in [1 - j, 1 + j], scaling the noiseless frame
+    lit = make_urban_driving_env(**options, lighting_jitter=0.3)
+    gains = []
+    for seed in range(4):
+        lit.reset(seed=seed)
+        plain.reset(seed=seed)
+        gains.append(lit._lighting_gain)
+        expected = (plain.render_frame() * lit._lighting_gain).clip(0, 255)
+        assert np.abs(lit.render_frame() - expected).max() <= 1.0
+    assert len(set(gains)) == 4 and all(0.7 <= g <= 1.3 for g in gains)
+
+
 def test_brake_forever_times_out_and_full_throttle_fails():
     env = make_urban_driving_env(traffic="empty", standstill_limit_s=3.0)
     _, infos = rollout(env, 0, lambda info: np.array([0.0, -1.0]))
@@ -283,6 +310,12 @@ def test_config_errors_name_the_problem():
         UrbanDrivingEnv(signals="lamps")
     with pytest.raises(ValueError, match="Unknown signals 'lamps'"):
         make_urban_driving_env(signals="lamps")
+    with pytest.raises(ValueError, match="env.pixel_noise_std"):
+        UrbanDrivingEnv(pixel_noise_std=-1.0)
+    with pytest.raises(ValueError, match="env.lighting_jitter"):
+        UrbanDrivingEnv(lighting_jitter=1.0)
+    with pytest.raises(ValueError, match="lighting_jitter must be in"):
+        make_urban_driving_env(lighting_jitter=-0.1)
     env = UrbanCorridorEnv({"traffic": "empty"})
     with pytest.raises(RuntimeError, match="reset"):
         env.reset(seed=0)

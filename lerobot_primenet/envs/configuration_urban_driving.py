@@ -48,6 +48,10 @@ class UrbanDrivingEnv(EnvConfig):
         signals: ``bars`` (each light a full-width bar across the lanes in its shade) or ``heads`` (a
             signal head of a few pixels on the verge, lit lamp in its colour, and a white stop line).
             With ``heads``, ``frame_height=40`` keeps the road and the heads and drops most of the verge.
+        pixel_noise_std: camera sensor noise, the std [grey levels, 0-255] of Gaussian noise added to every
+            pixel of every frame (0 = none).
+        lighting_jitter: per-route lighting, the frame's brightness scaled by a gain drawn uniformly from
+            [1 - lighting_jitter, 1 + lighting_jitter] at each route's start (0 = none).
     """
 
     task: str | None = "UrbanCorridor"
@@ -62,6 +66,8 @@ class UrbanDrivingEnv(EnvConfig):
     image_channels: int = 1
     blank_state: bool = False
     signals: str = "bars"
+    pixel_noise_std: float = 0.0
+    lighting_jitter: float = 0.0
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=lambda: {ACTION: ACTION, "pixels/top": IMAGE_KEY})
 
@@ -84,6 +90,10 @@ class UrbanDrivingEnv(EnvConfig):
             )
         if self.signals not in SIGNAL_CHOICES:
             raise ValueError(f"Unknown `env.signals` {self.signals!r}; choose one of {list(SIGNAL_CHOICES)}.")
+        if not self.pixel_noise_std >= 0:
+            raise ValueError(f"`env.pixel_noise_std` must be >= 0 (grey levels), got {self.pixel_noise_std}.")
+        if not 0 <= self.lighting_jitter < 1:
+            raise ValueError(f"`env.lighting_jitter` must be in [0, 1), got {self.lighting_jitter}.")
         self.features = {
             ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(2,)),
             "pixels/top": PolicyFeature(
@@ -113,6 +123,8 @@ class UrbanDrivingEnv(EnvConfig):
             "image_channels": self.image_channels,
             "blank_state": self.blank_state,
             "signals": self.signals,
+            "pixel_noise_std": self.pixel_noise_std,
+            "lighting_jitter": self.lighting_jitter,
         }
 
     @property

@@ -76,6 +76,7 @@ HEAD_ORDER = (2, 1, 0)  # red, amber, green from the outside in
 HEAD_HOUSING, HEAD_UNLIT, STOP_LINE = (20, 20, 20), (30, 30, 30), (255, 255, 255)
 EGO_COLOUR = (50, 200, 0)  # luminance 132; traffic is highway-env's blue (176), the road grey (100)
 LUMINANCE = np.array([0.2989, 0.5870, 0.1140])
+CAMERA_STREAM = 7919  # mixed into a seeded reset's seed for the camera's noise and lighting stream
 
 
 class _FrameObservation(ObservationType):
@@ -136,6 +137,10 @@ class UrbanCorridorEnv(AbstractEnv):
                 "image_channels": 1,  # 1 = grayscale; 3 = the same frame in 3 channels (torchvision backbones)
                 "blank_state": False,  # add agent_pos = [0.0] (policies that require observation.state)
                 "signals": "bars",  # or "heads": small signal heads on the verge and white stop lines
+                # camera-like frames: per-pixel Gaussian sensor noise [grey levels], drawn afresh each frame,
+                # and per-route lighting, the frame's brightness scaled by a gain drawn from [1 - j, 1 + j]
+                "pixel_noise_std": 0.0,
+                "lighting_jitter": 0.0,
             }
         )
         return config
@@ -147,6 +152,10 @@ class UrbanCorridorEnv(AbstractEnv):
         # exactly the routes it counted (read by lerobot_primenet.bench.evaluate).
         self.route_log: list[dict] = []
         self._logging = False
+        # The camera's noise and lighting draw from a stream of their own, so turning them on leaves the
+        # traffic and lights of a seeded route as they were.
+        self._camera_rng = np.random.default_rng()
+        self._lighting_gain = 1.0
         self._check_config({**self.default_config(), **(config or {})})
         super().__init__(config, render_mode)
 
@@ -168,6 +177,10 @@ class UrbanCorridorEnv(AbstractEnv):
             raise ValueError(f"Unknown signals {c['signals']!r}; choose one of {list(SIGNAL_CHOICES)}.")
         if c["simulation_frequency"] % c["policy_frequency"]:
             raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
+        if not c["pixel_noise_std"] >= 0:
+            raise ValueError(f"pixel_noise_std must be >= 0 (grey levels), got {c['pixel_noise_std']!r}.")
+        if not 0 <= c["lighting_jitter"] < 1:
+            raise ValueError(f"lighting_jitter must be in [0, 1), got {c['lighting_jitter']!r}.")
 
     # --- spaces ------------------------------------------------------------------------------------
     @property
@@ -189,6 +202,10 @@ class UrbanCorridorEnv(AbstractEnv):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._logging = seed is not None
+        if seed is not None:
+            self._camera_rng = np.random.default_rng([seed, CAMERA_STREAM])
+        jitter = self.config["lighting_jitter"] if hasattr(self, "config") else 0.0
+        self._lighting_gain = 1.0 + self._camera_rng.uniform(-jitter, jitter) if jitter else 1.0
         return super().reset(seed=seed, options=options)
 
     # --- scene ---------------------------------------------------------------------------------------
@@ -413,10 +430,15 @@ class UrbanCorridorEnv(AbstractEnv):
             pygame.draw.rect(surface, colour, (x0, y0 + slot * lamp, lamp, lamp))
 
     def render_frame(self) -> np.ndarray:
-        """The policy's frame: uint8 grayscale (H, W)."""
+        """The policy's frame: uint8 grayscale (H, W), with the camera's lighting and noise if set."""
         h, w = self.frame_shape
         rgb = pygame.surfarray.array3d(self._draw((w, h), self.config["scaling"]))
-        return np.dot(rgb.transpose(1, 0, 2), LUMINANCE).clip(0, 255).astype(np.uint8)
+        grey = np.dot(rgb.transpose(1, 0, 2), LUMINANCE)
+        if self._lighting_gain != 1.0:
+            grey = grey * self._lighting_gain
+        if self.config["pixel_noise_std"]:
+            grey = grey + self._camera_rng.normal(0.0, self.config["pixel_noise_std"], grey.shape)
+        return grey.clip(0, 255).astype(np.uint8)
 
     def render(self) -> np.ndarray:
         """A larger colour view of the same scene, for videos (``lerobot-eval``)."""
