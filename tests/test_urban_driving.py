@@ -95,10 +95,11 @@ def test_lights_are_drawn_in_distinct_shades():
     assert not np.array_equal(shades[0], shades[1]) and not np.array_equal(shades[1], shades[2])
 
 
-def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar():
+@pytest.mark.parametrize("lamp_m, most_pixels", [(0.8, 16), (0.4, 4)])
+def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar(lamp_m, most_pixels):
     from lerobot_primenet.envs.urban_corridor import LANE_WIDTH
 
-    env = make_urban_driving_env(traffic="empty", signals="heads", frame_height=40)
+    env = make_urban_driving_env(traffic="empty", signals="heads", frame_height=40, signal_lamp_m=lamp_m)
     env.reset(seed=0)
     light = env.road.lights[0]
     env.vehicle.position[0] = light.x - 20.0
@@ -110,7 +111,7 @@ def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar():
     for a in frames.values():
         for b in frames.values():
             changed |= a != b
-    assert 0 < changed.sum() <= 16  # a few pixels, not a bar across the lanes
+    assert 0 < changed.sum() <= most_pixels  # a few pixels, not a bar across the lanes
     surface = env._draw((128, 40), env.config["scaling"])
     _, road_top = surface.pos2pix(light.x, -LANE_WIDTH / 2)
     rows = np.nonzero(changed)[0]
@@ -310,6 +311,8 @@ def test_config_errors_name_the_problem():
         UrbanDrivingEnv(signals="lamps")
     with pytest.raises(ValueError, match="Unknown signals 'lamps'"):
         make_urban_driving_env(signals="lamps")
+    with pytest.raises(ValueError, match="env.signal_lamp_m"):
+        UrbanDrivingEnv(signal_lamp_m=0.0)
     with pytest.raises(ValueError, match="env.pixel_noise_std"):
         UrbanDrivingEnv(pixel_noise_std=-1.0)
     with pytest.raises(ValueError, match="env.lighting_jitter"):

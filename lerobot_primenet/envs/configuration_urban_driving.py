@@ -48,6 +48,7 @@ class UrbanDrivingEnv(EnvConfig):
         signals: ``bars`` (each light a full-width bar across the lanes in its shade) or ``heads`` (a
             signal head of a few pixels on the verge, lit lamp in its colour, and a white stop line).
             With ``heads``, ``frame_height=40`` keeps the road and the heads and drops most of the verge.
+        signal_lamp_m: with ``heads``, the size of a lamp [m]; 0.8 is 2 px at the default scaling, 0.4 one.
         pixel_noise_std: camera sensor noise, the std [grey levels, 0-255] of Gaussian noise added to every
             pixel of every frame (0 = none).
         lighting_jitter: per-route lighting, the frame's brightness scaled by a gain drawn uniformly from
@@ -66,6 +67,7 @@ class UrbanDrivingEnv(EnvConfig):
     image_channels: int = 1
     blank_state: bool = False
     signals: str = "bars"
+    signal_lamp_m: float = 0.8
     pixel_noise_std: float = 0.0
     lighting_jitter: float = 0.0
     features: dict[str, PolicyFeature] = field(default_factory=dict)
@@ -90,6 +92,8 @@ class UrbanDrivingEnv(EnvConfig):
             )
         if self.signals not in SIGNAL_CHOICES:
             raise ValueError(f"Unknown `env.signals` {self.signals!r}; choose one of {list(SIGNAL_CHOICES)}.")
+        if not self.signal_lamp_m > 0:
+            raise ValueError(f"`env.signal_lamp_m` must be > 0 (metres), got {self.signal_lamp_m}.")
         if not self.pixel_noise_std >= 0:
             raise ValueError(f"`env.pixel_noise_std` must be >= 0 (grey levels), got {self.pixel_noise_std}.")
         if not 0 <= self.lighting_jitter < 1:
@@ -123,6 +127,7 @@ class UrbanDrivingEnv(EnvConfig):
             "image_channels": self.image_channels,
             "blank_state": self.blank_state,
             "signals": self.signals,
+            "signal_lamp_m": self.signal_lamp_m,
             "pixel_noise_std": self.pixel_noise_std,
             "lighting_jitter": self.lighting_jitter,
         }

@@ -70,7 +70,6 @@ ROUTE_METRICS = (
 LIGHT_COLOURS = {0: (0, 255, 0), 1: (255, 190, 0), 2: (255, 0, 0)}  # luminance 150 / 188 / 76
 # signal heads ("heads"): a dark housing on the verge beside the stop line, three lamps across the road
 # direction (red outermost), an unlit lamp dark grey
-HEAD_LAMP_M = 0.8  # [m] lamp size (2 px at the default 2.5 px/m)
 HEAD_GAP_M = 0.3  # [m] from the road's edge to the housing
 HEAD_ORDER = (2, 1, 0)  # red, amber, green from the outside in
 HEAD_HOUSING, HEAD_UNLIT, STOP_LINE = (20, 20, 20), (30, 30, 30), (255, 255, 255)
@@ -137,6 +136,7 @@ class UrbanCorridorEnv(AbstractEnv):
                 "image_channels": 1,  # 1 = grayscale; 3 = the same frame in 3 channels (torchvision backbones)
                 "blank_state": False,  # add agent_pos = [0.0] (policies that require observation.state)
                 "signals": "bars",  # or "heads": small signal heads on the verge and white stop lines
+                "signal_lamp_m": 0.8,  # [m] a head's lamp size (2 px at the default 2.5 px/m)
                 # camera-like frames: per-pixel Gaussian sensor noise [grey levels], drawn afresh each frame,
                 # and per-route lighting, the frame's brightness scaled by a gain drawn from [1 - j, 1 + j]
                 "pixel_noise_std": 0.0,
@@ -179,6 +179,8 @@ class UrbanCorridorEnv(AbstractEnv):
             raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
         if not c["pixel_noise_std"] >= 0:
             raise ValueError(f"pixel_noise_std must be >= 0 (grey levels), got {c['pixel_noise_std']!r}.")
+        if not c["signal_lamp_m"] > 0:
+            raise ValueError(f"signal_lamp_m must be > 0 (metres), got {c['signal_lamp_m']!r}.")
         if not 0 <= c["lighting_jitter"] < 1:
             raise ValueError(f"lighting_jitter must be in [0, 1), got {c['lighting_jitter']!r}.")
 
@@ -413,15 +415,16 @@ class UrbanCorridorEnv(AbstractEnv):
                 colour, width = LIGHT_COLOURS[light.state], max(2, surface.pix(1.5))
             else:
                 colour, width = STOP_LINE, max(1, surface.pix(0.5))
-                self._draw_signal_head(surface, light, top)
+                self._draw_signal_head(surface, light, top, self.config["signal_lamp_m"])
             pygame.draw.rect(surface, colour, (x0, y0, width, y1 - y0))
         RoadGraphics.display_traffic(self.road, surface, offscreen=True)
         return surface
 
     @staticmethod
-    def _draw_signal_head(surface: WorldSurface, light, road_edge: float) -> None:
-        """A signal head on the verge outside ``road_edge`` (the road's outer edge, y), beside the stop line."""
-        lamp = max(1, surface.pix(HEAD_LAMP_M))
+    def _draw_signal_head(surface: WorldSurface, light, road_edge: float, lamp_m: float) -> None:
+        """A signal head on the verge outside ``road_edge`` (the road's outer edge, y), beside the stop line:
+        three square lamps of ``lamp_m`` metres (at least a pixel)."""
+        lamp = max(1, surface.pix(lamp_m))
         x0, y_edge = surface.pos2pix(light.x, road_edge - HEAD_GAP_M)
         y0 = y_edge - 3 * lamp
         pygame.draw.rect(surface, HEAD_HOUSING, (x0, y0, lamp, 3 * lamp))
