@@ -51,9 +51,9 @@ def test_same_seed_same_frames_other_seed_other_scene():
     assert not np.array_equal(a, c)
 
 
-@pytest.mark.parametrize("signals", ["bars", "heads"])
-def test_frames_do_not_show_speed(signals):
-    env = make_urban_driving_env(traffic="regular", signals=signals)
+@pytest.mark.parametrize("signals, view", [("bars", "top"), ("heads", "top"), ("heads", "forward")])
+def test_frames_do_not_show_speed(signals, view):
+    env = make_urban_driving_env(traffic="regular", signals=signals, view=view)
     env.reset(seed=0)
     env.vehicle.speed = 0.0
     slow = env.render_frame()
@@ -121,6 +121,34 @@ def test_signal_heads_show_the_state_in_a_few_pixels_on_the_verge_and_no_bar(lam
     # the stop line is drawn across the lanes, the same in every state
     x, _ = surface.pos2pix(light.x, 0.0)
     assert (frames[RED][road_top + 1 : road_top + 10, x] >= 250).all()
+
+
+def test_the_forward_view_sees_the_road_in_perspective():
+    env = make_urban_driving_env(traffic="empty", signals="heads", view="forward")
+    env.reset(seed=0)
+    frame = env.render_frame()
+    assert frame.shape == (64, 128) and frame.dtype == np.uint8
+    horizon = int(0.3 * 64)
+    assert (frame[:horizon] == frame[0, 0]).all()  # sky above the horizon
+    # a car ahead covers fewer pixels the farther it is
+    from highway_env.vehicle.kinematics import Vehicle as Car
+
+    empty = env.render_frame().astype(int)
+    sizes = []
+    for distance in (8.0, 16.0, 32.0):
+        car = Car(env.road, [env.vehicle.position[0] + distance, env.vehicle.position[1]], speed=0.0)
+        env.road.vehicles.append(car)
+        sizes.append(int((env.render_frame().astype(int) != empty).sum()))
+        env.road.vehicles.remove(car)
+    assert sizes[0] > sizes[1] > sizes[2] > 0
+    # the light ahead shows its state in the view
+    light = env.road.lights[0]
+    env.vehicle.position[0] = light.x - 20.0
+    frames = []
+    for state in (GREEN, AMBER, RED):
+        light.state = state
+        frames.append(env.render_frame())
+    assert not np.array_equal(frames[0], frames[1]) and not np.array_equal(frames[1], frames[2])
 
 
 def test_camera_noise_and_lighting_change_the_frames_and_not_the_route():
@@ -311,6 +339,10 @@ def test_config_errors_name_the_problem():
         UrbanDrivingEnv(signals="lamps")
     with pytest.raises(ValueError, match="Unknown signals 'lamps'"):
         make_urban_driving_env(signals="lamps")
+    with pytest.raises(ValueError, match="env.view"):
+        UrbanDrivingEnv(view="side")
+    with pytest.raises(ValueError, match="Unknown view 'side'"):
+        make_urban_driving_env(view="side")
     with pytest.raises(ValueError, match="env.signal_lamp_m"):
         UrbanDrivingEnv(signal_lamp_m=0.0)
     with pytest.raises(ValueError, match="env.pixel_noise_std"):

@@ -24,6 +24,7 @@ from .urban_driving_spec import (  # noqa: F401  (re-exported: the env type's pu
     SIGNAL_CHOICES,
     TRAFFIC_CHOICES,
     TRAFFIC_LEVELS,
+    VIEW_CHOICES,
 )
 
 
@@ -48,6 +49,8 @@ class UrbanDrivingEnv(EnvConfig):
         signals: ``bars`` (each light a full-width bar across the lanes in its shade) or ``heads`` (a
             signal head of a few pixels on the verge, lit lamp in its colour, and a white stop line).
             With ``heads``, ``frame_height=40`` keeps the road and the heads and drops most of the verge.
+        view: ``top`` (the road from above, the ego near the rear edge) or ``forward`` (a perspective camera
+            at the ego, 1.5 m above the road, looking 80 m down it; videos stay top-down).
         signal_lamp_m: with ``heads``, the size of a lamp [m]; 0.8 is 2 px at the default scaling, 0.4 one.
         pixel_noise_std: camera sensor noise, the std [grey levels, 0-255] of Gaussian noise added to every
             pixel of every frame (0 = none).
@@ -68,6 +71,7 @@ class UrbanDrivingEnv(EnvConfig):
     blank_state: bool = False
     signals: str = "bars"
     signal_lamp_m: float = 0.8
+    view: str = "top"
     pixel_noise_std: float = 0.0
     lighting_jitter: float = 0.0
     features: dict[str, PolicyFeature] = field(default_factory=dict)
@@ -92,6 +96,8 @@ class UrbanDrivingEnv(EnvConfig):
             )
         if self.signals not in SIGNAL_CHOICES:
             raise ValueError(f"Unknown `env.signals` {self.signals!r}; choose one of {list(SIGNAL_CHOICES)}.")
+        if self.view not in VIEW_CHOICES:
+            raise ValueError(f"Unknown `env.view` {self.view!r}; choose one of {list(VIEW_CHOICES)}.")
         if not self.signal_lamp_m > 0:
             raise ValueError(f"`env.signal_lamp_m` must be > 0 (metres), got {self.signal_lamp_m}.")
         if not self.pixel_noise_std >= 0:
@@ -128,6 +134,7 @@ class UrbanDrivingEnv(EnvConfig):
             "blank_state": self.blank_state,
             "signals": self.signals,
             "signal_lamp_m": self.signal_lamp_m,
+            "view": self.view,
             "pixel_noise_std": self.pixel_noise_std,
             "lighting_jitter": self.lighting_jitter,
         }

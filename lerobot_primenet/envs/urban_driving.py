@@ -19,6 +19,8 @@ reads (layout :data:`PRIVILEGED_FEATURES`), never shown to the policy.
 
 from __future__ import annotations
 
+import functools
+
 import gymnasium as gym
 import numpy as np
 import pygame
@@ -43,6 +45,7 @@ from .urban_driving_spec import (
     SIGNAL_CHOICES,
     TRAFFIC_CHOICES,
     TRAFFIC_LEVELS,
+    VIEW_CHOICES,
 )
 
 # mean spacing [m] between spawned cars on each lane, per traffic level
@@ -75,6 +78,13 @@ HEAD_ORDER = (2, 1, 0)  # red, amber, green from the outside in
 HEAD_HOUSING, HEAD_UNLIT, STOP_LINE = (20, 20, 20), (30, 30, 30), (255, 255, 255)
 EGO_COLOUR = (50, 200, 0)  # luminance 132; traffic is highway-env's blue (176), the road grey (100)
 LUMINANCE = np.array([0.2989, 0.5870, 0.1140])
+# the forward view: a camera at the ego, CAMERA_HEIGHT_M above the road and looking along it (90 degrees
+# across), over a top-down drawing of FORWARD_RANGE_M ahead and FORWARD_SPAN_M across at FORWARD_SCALING
+CAMERA_HEIGHT_M = 1.5
+HORIZON_FRACTION = 0.3  # the horizon's row, as a fraction of the frame height from the top
+FORWARD_RANGE_M, FORWARD_SPAN_M, FORWARD_SCALING = 80.0, 25.6, 4.0
+SKY = 170.0  # grey level above the horizon and beyond the drawn range
+HEAD_TOP_M = 3.5  # [m] a signal head's top above the road, in the forward view
 CAMERA_STREAM = 7919  # mixed into a seeded reset's seed for the camera's noise and lighting stream
 
 
@@ -101,6 +111,21 @@ class _FrameObservation(ObservationType):
         if self.env.config["blank_state"]:
             obs["agent_pos"] = np.zeros(1, dtype=np.float32)
         return obs
+
+
+@functools.cache
+def forward_view_map(height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each pixel of a (height, width) forward view: the distance ahead and across [m] of the road
+    point it sees (a pinhole camera CAMERA_HEIGHT_M above a flat road, 90 degrees across), and whether it
+    sees the drawn road at all (below the horizon, within FORWARD_RANGE_M)."""
+    focal = width / 2
+    below = np.arange(height)[:, None] - HORIZON_FRACTION * height + 0.5
+    on_ground = below > 0
+    ahead = np.where(on_ground, focal * CAMERA_HEIGHT_M / np.where(on_ground, below, 1.0), np.inf)
+    across = (np.arange(width)[None, :] - width / 2 + 0.5) * np.where(on_ground, ahead, 0.0) / focal
+    seen = on_ground & (ahead < FORWARD_RANGE_M)
+    shape = (height, width)
+    return np.broadcast_to(np.where(seen, ahead, 0.0), shape), across, np.broadcast_to(seen, shape)
 
 
 class UrbanCorridorEnv(AbstractEnv):
@@ -137,6 +162,7 @@ class UrbanCorridorEnv(AbstractEnv):
                 "blank_state": False,  # add agent_pos = [0.0] (policies that require observation.state)
                 "signals": "bars",  # or "heads": small signal heads on the verge and white stop lines
                 "signal_lamp_m": 0.8,  # [m] a head's lamp size (2 px at the default 2.5 px/m)
+                "view": "top",  # or "forward": a perspective camera at the ego looking down the road
                 # camera-like frames: per-pixel Gaussian sensor noise [grey levels], drawn afresh each frame,
                 # and per-route lighting, the frame's brightness scaled by a gain drawn from [1 - j, 1 + j]
                 "pixel_noise_std": 0.0,
@@ -179,6 +205,8 @@ class UrbanCorridorEnv(AbstractEnv):
             raise ValueError("simulation_frequency must be a multiple of policy_frequency.")
         if not c["pixel_noise_std"] >= 0:
             raise ValueError(f"pixel_noise_std must be >= 0 (grey levels), got {c['pixel_noise_std']!r}.")
+        if c["view"] not in VIEW_CHOICES:
+            raise ValueError(f"Unknown view {c['view']!r}; choose one of {list(VIEW_CHOICES)}.")
         if not c["signal_lamp_m"] > 0:
             raise ValueError(f"signal_lamp_m must be > 0 (metres), got {c['signal_lamp_m']!r}.")
         if not 0 <= c["lighting_jitter"] < 1:
@@ -395,16 +423,17 @@ class UrbanCorridorEnv(AbstractEnv):
         }
 
     # --- rendering -------------------------------------------------------------------------------------
-    def _draw(self, size: tuple[int, int], scaling: float) -> WorldSurface:
-        """Draw the scene around the ego onto a (cached) highway-env world surface of ``size`` (W, H)."""
+    def _draw(self, size: tuple[int, int], scaling: float, ego_position: float | None = None) -> WorldSurface:
+        """Draw the scene around the ego onto a (cached) highway-env world surface of ``size`` (W, H), the
+        ego at ``ego_position`` of the width (default: the config's)."""
         surface = self._surfaces.get(size)
         if surface is None:
             surface = self._surfaces[size] = WorldSurface(size, 0, pygame.Surface(size))
         surface.scaling = scaling
         width_m, height_m = size[0] / scaling, size[1] / scaling
-        road_centre = LANE_WIDTH * (self.config["lanes"] - 1) / 2
+        behind = self.config["ego_position"] if ego_position is None else ego_position
         surface.origin = np.array(
-            [self.vehicle.position[0] - self.config["ego_position"] * width_m, road_centre - height_m / 2]
+            [self.vehicle.position[0] - behind * width_m, self._road_centre - height_m / 2]
         )
         RoadGraphics.display(self.road, surface)
         top, bottom = -LANE_WIDTH / 2, LANE_WIDTH * (self.config["lanes"] - 0.5)
@@ -432,11 +461,54 @@ class UrbanCorridorEnv(AbstractEnv):
             colour = LIGHT_COLOURS[state] if light.state == state else HEAD_UNLIT
             pygame.draw.rect(surface, colour, (x0, y0 + slot * lamp, lamp, lamp))
 
+    @property
+    def _road_centre(self) -> float:
+        return LANE_WIDTH * (self.config["lanes"] - 1) / 2
+
+    def _grey(self, surface: WorldSurface) -> np.ndarray:
+        return np.dot(pygame.surfarray.array3d(surface).transpose(1, 0, 2), LUMINANCE)
+
+    def _forward_view(self) -> np.ndarray:
+        """The scene from a camera at the ego looking down the road (grey levels, float (H, W)): each
+        pixel below the horizon looks up the road point it sees in a top-down drawing of the road ahead."""
+        h, w = self.frame_shape
+        size = (int(FORWARD_RANGE_M * FORWARD_SCALING), int(FORWARD_SPAN_M * FORWARD_SCALING))
+        ground = self._grey(self._draw(size, FORWARD_SCALING, ego_position=0.0))
+        ahead, across, seen = forward_view_map(h, w)
+        centre = (self.vehicle.position[1] - self._road_centre) * FORWARD_SCALING + size[1] / 2
+        rows = np.clip((across * FORWARD_SCALING + centre).astype(int), 0, size[1] - 1)
+        cols = np.clip((ahead * FORWARD_SCALING).astype(int), 0, size[0] - 1)
+        view = np.where(seen, ground[rows, cols], SKY)
+        if self.config["signals"] == "heads":
+            for light in self.road.lights:
+                self._draw_upright_head(view, light)
+        return view
+
+    def _draw_upright_head(self, view: np.ndarray, light) -> None:
+        """A signal head standing HEAD_TOP_M high on the verge, drawn into the forward view as a pinhole
+        camera sees an upright object: three lamps stacked, red on top, ``signal_lamp_m`` each."""
+        h, w = view.shape
+        ahead = light.x - self.vehicle.position[0]
+        if not 1.0 < ahead < FORWARD_RANGE_M:
+            return
+        lamp_m, focal = self.config["signal_lamp_m"], w / 2
+        across = -LANE_WIDTH / 2 - HEAD_GAP_M - lamp_m / 2 - self.vehicle.position[1]
+        size = max(1, round(focal * lamp_m / ahead))
+        u = round(w / 2 - 0.5 + focal * across / ahead - size / 2)
+        for slot, state in enumerate(HEAD_ORDER):
+            height = HEAD_TOP_M - (slot + 0.5) * lamp_m
+            v = round(HORIZON_FRACTION * h - 0.5 + focal * (CAMERA_HEIGHT_M - height) / ahead - size / 2)
+            colour = LIGHT_COLOURS[state] if light.state == state else HEAD_UNLIT
+            top, left = max(v, 0), max(u, 0)
+            view[top : max(v + size, 0), left : max(u + size, 0)] = float(np.dot(colour, LUMINANCE))
+
     def render_frame(self) -> np.ndarray:
         """The policy's frame: uint8 grayscale (H, W), with the camera's lighting and noise if set."""
         h, w = self.frame_shape
-        rgb = pygame.surfarray.array3d(self._draw((w, h), self.config["scaling"]))
-        grey = np.dot(rgb.transpose(1, 0, 2), LUMINANCE)
+        if self.config["view"] == "forward":
+            grey = self._forward_view()
+        else:
+            grey = self._grey(self._draw((w, h), self.config["scaling"]))
         if self._lighting_gain != 1.0:
             grey = grey * self._lighting_gain
         if self.config["pixel_noise_std"]:

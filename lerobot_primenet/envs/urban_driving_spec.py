@@ -14,6 +14,7 @@ LIGHT_MODE_CHOICES = ("approach", "fixed_cycle")
 # line itself); "heads" = a small signal head on the verge (three lamps, the lit one in its colour) and a
 # white stop line that looks the same in every state, as a dashboard camera sees a signal
 SIGNAL_CHOICES = ("bars", "heads")
+VIEW_CHOICES = ("top", "forward")
 IMAGE_CHANNEL_CHOICES = (1, 3)  # grayscale, or grayscale repeated for torchvision (ImageNet-style) backbones
 IMAGE_KEY = f"{OBS_IMAGES}.top"
 # Layout of the privileged state in info["true_observation"] (what the expert reads; never observed).
