@@ -83,8 +83,9 @@ def test_frames_do_not_show_steering_unlike_stock_vehicle():
     assert not np.array_equal(left, right)
 
 
-def test_lights_are_drawn_in_distinct_shades():
-    env = make_urban_driving_env(traffic="empty")
+@pytest.mark.parametrize("options", [{}, {"signals": "heads", "view": "forward"}], ids=["top", "forward"])
+def test_lights_are_drawn_in_distinct_shades(options):
+    env = make_urban_driving_env(traffic="empty", **options)
     env.reset(seed=0)
     light = env.road.lights[0]
     env.vehicle.position[0] = light.x - 20.0
@@ -141,14 +142,6 @@ def test_the_forward_view_sees_the_road_in_perspective():
         sizes.append(int((env.render_frame().astype(int) != empty).sum()))
         env.road.vehicles.remove(car)
     assert sizes[0] > sizes[1] > sizes[2] > 0
-    # the light ahead shows its state in the view
-    light = env.road.lights[0]
-    env.vehicle.position[0] = light.x - 20.0
-    frames = []
-    for state in (GREEN, AMBER, RED):
-        light.state = state
-        frames.append(env.render_frame())
-    assert not np.array_equal(frames[0], frames[1]) and not np.array_equal(frames[1], frames[2])
 
 
 def test_camera_noise_and_lighting_change_the_frames_and_not_the_route():
