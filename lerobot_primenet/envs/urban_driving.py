@@ -234,7 +234,7 @@ class UrbanCorridorEnv(AbstractEnv):
         self._logging = seed is not None
         if seed is not None:
             self._camera_rng = np.random.default_rng([seed, CAMERA_STREAM])
-        jitter = self.config["lighting_jitter"] if hasattr(self, "config") else 0.0
+        jitter = self.config["lighting_jitter"]
         self._lighting_gain = 1.0 + self._camera_rng.uniform(-jitter, jitter) if jitter else 1.0
         return super().reset(seed=seed, options=options)
 
