@@ -237,7 +237,7 @@ def settings(data: dict) -> list[str]:
     benchmarks, methods = [], []
     for b in cfg["benchmarks"]:
         driving = b.get("env") == "urban_driving"
-        where = ", ".join(b.get("traffic_levels", [])) if driving else b.get("task", "")
+        where = ", ".join(b.get("suites") or b.get("traffic_levels", [])) if driving else b.get("task", "")
         obs = "top-down frames" if driving else b.get("pomdp", "")
         demo = b.get("expert") or b.get("demonstrator", "")
         if b.get("dart_noise_std"):

@@ -101,7 +101,7 @@ def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
         "episode_length": 20,
         "demonstrator": "rule",
         "policy_overrides": {"n_obs_steps": 7},
-        "traffic_levels": ["empty"],
+        "suites": ["empty"],
     }
     methods = [
         {

@@ -150,7 +150,7 @@ def test_driving_sweep_reports_nocrash_metrics_per_traffic_level(tmp_path):
                 "dart_noise_fraction": 0.1,
                 "policy_overrides": {"n_obs_steps": 7},
                 "env_options": {"signals": "heads", "frame_height": 40},  # recorded and evaluated so
-                "traffic_levels": ["empty", "dense"],
+                "suites": ["empty", "dense"],
             }
         ],
         "methods": [{"name": "primenet", "policy_type": "primenet"}],
@@ -178,9 +178,9 @@ def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
     """Success does not count red lights (NoCrash's rule), so the table gives them their own column,
     derived from each level's total; an entry tabulated before that column shows a dash, not an error."""
     from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
-    from lerobot_primenet.bench.report import driving_entry, render_driving_table
+    from lerobot_primenet.bench.report import render_suite_table, suite_entry
 
-    bench = Benchmark(name="driving", env="urban_driving", traffic_levels=["empty"])
+    bench = Benchmark(name="driving", env="urban_driving", suites=["empty"])
     cfg = SweepConfig(benchmarks=[bench], methods=[Method("bc", "bc"), Method("old", "bc")], seeds=[0, 1])
 
     def run(violations: int) -> dict:
@@ -195,10 +195,10 @@ def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
         }
         return {"train_s": 1.0, "levels": {"empty": level}}
 
-    entry = driving_entry(bench, [run(2), run(6)])
+    entry = suite_entry(bench, [run(2), run(6)])
     assert entry["empty/red_lights_per_route"] == {"mean": 1.0, "std": 2**0.5 / 2, "values": [0.5, 1.5]}
     old = {k: v for k, v in entry.items() if k != "empty/red_lights_per_route"}
-    text = render_driving_table(cfg, bench, {"bc": entry, "old": old})
+    text = render_suite_table(cfg, bench, {"bc": entry, "old": old})
     assert "| bc | 50 ± 0 | 0 | 0 | 50 | 75 | 1.00 | 1 |" in text
     assert "| old | 50 ± 0 | 0 | 0 | 50 | 75 | – | 1 |" in text
 
@@ -237,7 +237,6 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
 
     import lerobot_primenet  # noqa: F401  (registers the plugin's policy types)
     from lerobot_primenet.bench.config import SweepConfig
-    from lerobot_primenet.envs import MujocoPOMDPEnv, UrbanDrivingEnv
 
     configs = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.json"))
     assert configs
@@ -257,7 +256,7 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
                 unknown = set(overrides) - fields
                 assert not unknown, f"{path.name}: {method.name} sets unknown options {sorted(unknown)}"
                 config_class(**overrides)
-                env_class = UrbanDrivingEnv if bench.driving else MujocoPOMDPEnv
+                env_class = type(bench.env_config())
                 unknown = set(method.env_overrides) - {f.name for f in dataclasses.fields(env_class)}
                 assert not unknown, f"{path.name}: {method.name} sets unknown env options {sorted(unknown)}"
 

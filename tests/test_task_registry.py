@@ -4,7 +4,8 @@ nothing else changed."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import dataclass, field, replace
 
 import gymnasium as gym
 import numpy as np
@@ -75,6 +76,9 @@ class ToyReachEnv(EnvConfig):
 
 class ToyReachTask(Task):
     env_type = "toy_reach_test"
+    benchmark_fields = ("episode_length",)
+    suite_label = "start side"
+    suite_metrics = {"pc_success": ("success %", 0), "toy_episodes": ("episodes", 0)}
 
     def recording(self, env_cfg, use_videos=False):
         env = make_env(env_cfg)
@@ -96,6 +100,10 @@ class ToyReachTask(Task):
 
     def episode_metrics(self, env, n_episodes):
         return {"toy_episodes": n_episodes}
+
+    def evaluation_suites(self, env_cfg):
+        """Two suites, so a sweep reports this task per suite."""
+        return {"short": replace(env_cfg, episode_length=5), "long": env_cfg}
 
 
 @pytest.fixture
@@ -144,4 +152,56 @@ def test_a_new_task_records_trains_and_evaluates_through_the_registry(toy_task, 
     # standing still on the same seeded episodes scores -|x0| at each of the 20 steps
     still = [-20 * abs(float(ToyReach().reset(seed=1000 + i)[0]["agent_pos"][0])) for i in range(4)]
     assert result["avg_return"] > np.mean(still) / 2
-    assert set(evaluate_suites(checkpoint, env_cfg, 2, 2, 1000)) == {""}
+    assert set(evaluate_suites(checkpoint, env_cfg, 2, 2, 1000)) == {"short", "long"}
+
+
+def test_a_new_task_runs_in_a_sweep_and_is_reported_per_suite(toy_task, tmp_path, monkeypatch):
+    """The sweep records, trains, evaluates and tabulates a benchmark of the new env type with no code of
+    its own: the env config comes from the task's fields, the suites and table columns from the task."""
+    from primenet_test_utils import lerobot_script
+
+    from lerobot_primenet.bench import run
+    from lerobot_primenet.bench.report import aggregate
+    from lerobot_primenet.bench.sweep import SweepConfig
+
+    subprocess_run = run.subprocess.run
+
+    def fast_train_here(command, **kwargs):  # the trainer's command line, run in this process
+        if command[1:3] != ["-m", "lerobot_primenet.fast_train"]:
+            return subprocess_run(command, **kwargs)
+        lerobot_script(monkeypatch, "primenet-train-fast", command[3:])
+
+    monkeypatch.setattr(run.subprocess, "run", fast_train_here)
+    config = {
+        "out": str(tmp_path / "sweep"),
+        "seeds": [0],
+        "steps": 200,
+        "batch_size": 16,
+        "eval_episodes": 2,
+        "eval_batch_size": 2,
+        "benchmarks": [
+            {
+                "name": "toy",
+                "env": "toy_reach_test",
+                "frames": 100,
+                "episode_length": 10,
+                "demonstrator": "script",
+            }
+        ],
+        "methods": [{"name": "bc", "policy_type": "bc"}],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(config))
+    cfg = SweepConfig.load(path)
+    bench = cfg.benchmark("toy")
+    assert bench.recording_env_config(cfg.method("bc")) == ToyReachEnv(episode_length=10)
+
+    metrics = run.run_one(cfg, "toy", "bc", 0)
+    assert set(metrics["levels"]) == {"short", "long"}
+    assert metrics["levels"]["short"]["toy_episodes"] == 2
+    assert metrics["avg_return"] == np.mean([metrics["levels"][s]["avg_return"] for s in ("short", "long")])
+
+    table = aggregate(cfg, path)
+    assert set(table["toy"]["bc"]) >= {"short/pc_success", "long/toy_episodes"}
+    text = (tmp_path / "sweep/table.md").read_text()
+    assert "2 episodes per start side" in text and "| long success % |" in text

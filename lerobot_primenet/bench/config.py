@@ -21,13 +21,17 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from lerobot.envs import EnvConfig
+
+    from ..tasks import Task
 
 TASK_PIECES = "tasks"
 METHOD_PIECES = "methods"
 MAX_PIECE_DEPTH = 8
 
-# driving demonstrations (and DAgger's rollouts) draw one traffic level per route
-DEMONSTRATION_TRAFFIC = "mixed"
 BUDGETS = ("steps", "equal_compute", "converged")
 # held-out demonstrations (a "converged" budget's early stopping) are recorded with this seed
 VALIDATION_SEED = 1
@@ -59,11 +63,43 @@ class Benchmark:
     # {method name: {key: value}}: flags for one method on this benchmark only, after the two above (a
     # baseline's authors' setting for this task, e.g. FCA's adversary weight on Hopper)
     method_overrides: dict = field(default_factory=dict)
-    traffic_levels: list[str] = field(default_factory=lambda: ["empty", "regular", "dense"])  # driving eval
+    # the evaluation suites a run is scored in (urban_driving: traffic levels); empty = all of the env
+    # type's (mujoco_pomdp has one)
+    suites: list[str] = field(default_factory=list)
 
     @property
-    def driving(self) -> bool:
-        return self.env == "urban_driving"
+    def env_task(self) -> Task:
+        """The env type's task (what recording, evaluation and reports need from it)."""
+        from ..tasks import get_task
+
+        return get_task(self.env)
+
+    def env_config(self, method: Method | None = None) -> EnvConfig:
+        """The benchmark's env config, in ``method``'s observation layout if given: the benchmark's fields
+        that the env type's config has, its ``env_options`` and the method's ``env_overrides``."""
+        task = self.env_task
+        fields = {k: getattr(self, k) for k in task.benchmark_fields if getattr(self, k) is not None}
+        if method is not None:
+            fields.update({k: getattr(method, k) for k in task.method_fields}, **method.env_overrides)
+        return task.config(**fields, **self.env_options)
+
+    def recording_env_config(self, method: Method) -> EnvConfig:
+        """The env config the demonstrations are recorded in (and DAgger's learner rolls out in)."""
+        return self.env_task.demonstration_env(self.env_config(method))
+
+    def evaluation_env_config(self, method: Method) -> EnvConfig:
+        """The env config a run is evaluated in (the policy's own layout is read from its checkpoint)."""
+        return self.env_task.evaluation_env(self.env_config(method))
+
+    def suite_names(self) -> list[str]:
+        """The evaluation suites of this benchmark's runs, in the env type's order."""
+        available = list(self.env_task.evaluation_suites(self.env_config()))
+        unknown = set(self.suites) - set(available)
+        if unknown:
+            raise ValueError(
+                f"Benchmark {self.name}: unknown suites {sorted(unknown)}; {self.env} has {available}."
+            )
+        return [name for name in available if not self.suites or name in self.suites]
 
     @property
     def expert_name(self) -> str:

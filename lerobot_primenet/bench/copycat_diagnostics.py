@@ -83,8 +83,8 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
         f"local/{dataset_name(bench, method)}",
         str(dataset_root(cfg, bench, method)),
     )
-    driving = {"accel_index": 1, "speed_key": "expert.state"} if bench.driving else {}
-    report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **driving)
+    options = bench.env_task.diagnostics_options
+    report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **options)
     report_path.parent.mkdir(parents=True, exist_ok=True)
     report_path.write_text(json.dumps({"checkpoint": str(checkpoint), **report}, indent=2))
     return report

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
+import numpy as np
 import torch
 from lerobot.envs import EnvConfig, make_env_pre_post_processors
 from lerobot.scripts.lerobot_eval import eval_policy
@@ -97,6 +98,28 @@ def evaluate_suites(
         name: evaluate_checkpoint(checkpoint, suite, n_episodes, batch_size, seed, loaded)
         for name, suite in available.items()
         if suites is None or name in suites
+    }
+
+
+def evaluate_point(
+    checkpoint: str | Path,
+    env_cfg: EnvConfig,
+    n_episodes: int,
+    batch_size: int,
+    seed: int,
+    suites: list[str],
+) -> dict:
+    """One evaluation of a sweep's run: :func:`evaluate_checkpoint`'s result where the env type has one
+    suite; otherwise the mean return and success over ``suites`` with each suite's result under
+    ``"levels"`` (driving: the traffic levels)."""
+    results = evaluate_suites(checkpoint, env_cfg, n_episodes, batch_size, seed, suites)
+    if len(results) == 1 and "" in results:
+        return results[""]
+    return {
+        "avg_return": float(np.mean([r["avg_return"] for r in results.values()])),
+        "pc_success": float(np.mean([r["pc_success"] for r in results.values()])),
+        "eval_s": float(sum(r["eval_s"] for r in results.values())),
+        "levels": results,
     }
 
 

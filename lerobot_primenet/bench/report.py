@@ -37,8 +37,8 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
             metrics = [json.loads(p.read_text()) for p in runs if p.exists()]
             if not metrics:
                 continue
-            if bench.driving:
-                table.setdefault(bench.name, {})[method.name] = driving_entry(bench, metrics)
+            if per_suite(bench):
+                table.setdefault(bench.name, {})[method.name] = suite_entry(bench, metrics)
                 continue
             returns = np.array([m["avg_return"] for m in metrics])
             std = seed_std(returns)
@@ -72,7 +72,7 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     plot(
         table,
         out / "returns.png",
-        {b.name: "success % (mean over traffic levels)" for b in cfg.benchmarks if b.driving},
+        {b.name: headline_label(b) for b in cfg.benchmarks if per_suite(b)},
     )
     if any("curves" in e for rows in table.values() for e in rows.values()):
         plot_curves(table, out / "curves.png")
@@ -136,84 +136,76 @@ def _row_names(cfg: SweepConfig, entries: list[dict]) -> list[str]:
     return own + list(dict.fromkeys(n for e in entries for n in e if n not in own))
 
 
-DRIVING_METRICS = (
-    "pc_success",
-    "pc_timeout",
-    "pc_collision",
-    "pc_off_road",
-    "progress",
-    "red_lights_per_route",
-)
-DRIVING_HEADERS = ("success %", "timeout %", "collision %", "off-road %", "progress %", "red lights / route")
+def per_suite(bench: Benchmark) -> bool:
+    """Whether the benchmark's env type reports its own metrics per evaluation suite (driving: NoCrash's
+    per traffic level) instead of one return."""
+    return bool(bench.env_task.suite_metrics)
 
 
-def level_metric(level: dict, key: str) -> float:
-    """One NoCrash metric of one traffic level's evaluation. Red lights run per route is derived from the
-    level's total, so results written before that column existed tabulate the same way: success alone does
-    not count them (as in NoCrash), and on this corridor a car that ignores every light can still finish."""
-    if key == "red_lights_per_route":
-        return level["red_light_violations"] / level["n_episodes"]
-    return level[key]
+def headline_label(bench: Benchmark) -> str:
+    """What a per-suite benchmark's single number (its first suite metric, averaged over suites) is."""
+    task = bench.env_task
+    return f"{next(iter(task.suite_metrics.values()))[0]} (mean over {task.suite_label}s)"
 
 
-def driving_entry(bench: Benchmark, metrics: list[dict]) -> dict:
-    """Per traffic level: mean ± std over seeds of each NoCrash metric."""
+def suite_entry(bench: Benchmark, metrics: list[dict]) -> dict:
+    """Per evaluation suite: mean ± std over seeds of each of the task's suite metrics."""
+    task, suites = bench.env_task, bench.suite_names()
     entry = {
         "seeds": len(metrics),
         "seed_values": [m.get("seed") for m in metrics],
         **_commits(metrics),
         "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
     }
-    for level in bench.traffic_levels:
-        for key in DRIVING_METRICS:
-            values = np.array([level_metric(m["levels"][level], key) for m in metrics])
-            entry[f"{level}/{key}"] = {
+    for suite in suites:
+        for key in task.suite_metrics:
+            values = np.array([task.suite_metric(m["levels"][suite], key) for m in metrics])
+            entry[f"{suite}/{key}"] = {
                 "mean": float(values.mean()),
                 "std": seed_std(values),
                 "values": values.tolist(),
             }
-    # the plot's single number: success averaged over levels
-    success = np.array(
-        [[level_metric(m["levels"][lv], "pc_success") for lv in bench.traffic_levels] for m in metrics]
-    )
-    entry["returns"] = success.mean(axis=1).tolist()
-    entry["return_mean"] = float(success.mean())
-    entry["return_std"] = seed_std(success.mean(axis=1))
+    # the plot's single number: the headline metric averaged over suites
+    headline = next(iter(task.suite_metrics))
+    per_seed = np.array([[task.suite_metric(m["levels"][s], headline) for s in suites] for m in metrics])
+    entry["returns"] = per_seed.mean(axis=1).tolist()
+    entry["return_mean"] = float(per_seed.mean())
+    entry["return_std"] = seed_std(per_seed.mean(axis=1))
     return entry
 
 
-def _driving_cell(stat: dict | None, key: str) -> str | None:
-    if stat is None:
-        return None
-    return f"{stat['mean']:.2f}" if key == "red_lights_per_route" else f"{stat['mean']:.0f}"
+def _suite_cell(stat: dict | None, decimals: int) -> str | None:
+    return None if stat is None else f"{stat['mean']:.{decimals}f}"
 
 
-def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
-    """CARLA NoCrash's layout: % success, % timeout, % collision (+ % off-road), % route progress and red
-    lights run per route, per traffic level. An entry from an older results.json without a metric shows
-    "–" there."""
+def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
+    """The task's metrics per evaluation suite (driving: CARLA NoCrash's layout, % success, % timeout,
+    % collision, % off-road, % route progress and red lights run per route, per traffic level). An entry
+    from an older results.json without a metric shows "–" there."""
+    task, suites = bench.env_task, bench.suite_names()
+    headline, *others = task.suite_metrics
     rows = []
     for name in _row_names(cfg, [results]):
         e = results.get(name)
         if e is None:
             continue
         row = {"method": name}
-        for lv in bench.traffic_levels:
-            success = e[f"{lv}/pc_success"]
-            row[(lv, DRIVING_METRICS[0])] = mean_pm_std(success["mean"], success["std"])
-            for key in DRIVING_METRICS[1:]:
-                row[(lv, key)] = _driving_cell(e.get(f"{lv}/{key}"), key)
+        for suite in suites:
+            stat = e[f"{suite}/{headline}"]
+            row[(suite, headline)] = mean_pm_std(stat["mean"], stat["std"])
+            for key in others:
+                row[(suite, key)] = _suite_cell(e.get(f"{suite}/{key}"), task.suite_metrics[key][1])
         rows.append({**row, "train s": f"{e['train_s_mean']:.0f}"})
     header = {
-        (lv, key): f"{lv} {title}" if key == DRIVING_METRICS[0] else title
-        for lv in bench.traffic_levels
-        for key, title in zip(DRIVING_METRICS, DRIVING_HEADERS, strict=True)
+        (suite, key): f"{suite} {title}" if key == headline else title
+        for suite in suites
+        for key, (title, _) in task.suite_metrics.items()
     }
     columns = ["method", *header, "train s"]
     frame = pd.DataFrame(rows, columns=columns).rename(columns=header)
     lines = [
-        f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} routes per traffic level "
-        f"({cfg.steps} steps, batch {cfg.batch_size})",
+        f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} {task.episode_label} "
+        f"per {task.suite_label} ({cfg.steps} steps, batch {cfg.batch_size})",
         "",
         *markdown_lines(frame),
     ]
@@ -222,9 +214,9 @@ def render_driving_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> s
 
 def render_table(cfg: SweepConfig, table: dict) -> str:
     driving = [
-        render_driving_table(cfg, b, table[b.name]) for b in cfg.benchmarks if b.driving and b.name in table
+        render_suite_table(cfg, b, table[b.name]) for b in cfg.benchmarks if per_suite(b) and b.name in table
     ]
-    benches = [b for b in cfg.benchmarks if b.name in table and not b.driving]
+    benches = [b for b in cfg.benchmarks if b.name in table and not per_suite(b)]
     demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
     footer = [*_incomplete_note(cfg, table), f"Demonstrators: {demonstrators}.", *_commits_note(table)]
     if not benches:

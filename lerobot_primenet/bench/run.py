@@ -20,7 +20,6 @@ from tqdm import tqdm
 from ..common.provenance import current_commit
 from .budget import CALIBRATION_STEPS, reference_train_s, seconds_per_step, steps_for_seconds
 from .config import (
-    DEMONSTRATION_TRAFFIC,
     VALIDATION_SEED,
     Benchmark,
     Method,
@@ -59,7 +58,7 @@ def _record_benchmark(bench: Benchmark, method: Method, root: Path, frames: int,
 
     tmp = root.with_name(root.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
-    env_cfg = recording_env_config(bench, method)
+    env_cfg = bench.recording_env_config(method)
     actor = (
         None
         if bench.demonstrator == "random"
@@ -77,39 +76,6 @@ def _record_benchmark(bench: Benchmark, method: Method, root: Path, frames: int,
         action_noise_fraction=bench.dart_noise_fraction,
     )
     tmp.rename(root)
-
-
-def recording_env_config(bench: Benchmark, method: Method):
-    """The env config the benchmark's demonstrations are recorded in, in the method's observation layout."""
-    if bench.driving:
-        from ..envs import UrbanDrivingEnv
-
-        return UrbanDrivingEnv(
-            traffic=DEMONSTRATION_TRAFFIC,
-            **_episode_length(bench),
-            **bench.env_options,
-            **method.env_overrides,
-        )
-    return mujoco_env_config(bench, method, render_every=25)
-
-
-def mujoco_env_config(bench: Benchmark, method: Method, render_every: int):
-    """The benchmark's ``mujoco_pomdp`` env config in the method's observation layout."""
-    from ..envs import MujocoPOMDPEnv
-
-    return MujocoPOMDPEnv(
-        task=bench.task,
-        pomdp=bench.pomdp,
-        episode_length=bench.episode_length,
-        render_every=render_every,
-        observation_keys=method.observation_keys,
-        **bench.env_options,
-        **method.env_overrides,
-    )
-
-
-def _episode_length(bench: Benchmark) -> dict:
-    return {} if bench.episode_length is None else {"episode_length": bench.episode_length}
 
 
 def run_command(
@@ -290,8 +256,9 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
 
     A run whose training finished (``trained.json``) but whose evaluation did not is only evaluated;
     with ``eval_points`` > 1 each evaluated checkpoint is recorded in ``evaluations.json`` (and then
-    deleted, unless it is the last), so an interrupted evaluation resumes where it stopped."""
-    from .evaluate import evaluate_checkpoint, evaluate_suites
+    deleted, unless it is the last), so an interrupted evaluation resumes where it stopped. Each
+    evaluation covers the benchmark's suites (see :func:`~lerobot_primenet.bench.evaluate.evaluate_point`)."""
+    from .evaluate import evaluate_point
 
     bench, method = cfg.benchmark(bench_name), cfg.method(method_name)
     out = run_dir(cfg, bench_name, method_name, seed)
@@ -311,30 +278,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     steps = done.get("steps", bench.steps(cfg.steps, cfg.batch_size))
     provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
     eval_seed = 100_000 + 1000 * seed
-    if bench.driving:
-        from ..envs import UrbanDrivingEnv
-
-        levels = evaluate_suites(  # the channels and blank state are read from the checkpoint
-            checkpoint,
-            UrbanDrivingEnv(**_episode_length(bench), **bench.env_options),
-            cfg.eval_episodes,
-            cfg.eval_batch_size,
-            eval_seed,
-            bench.traffic_levels,
-        )
-        metrics = {
-            "benchmark": bench_name,
-            "method": method_name,
-            "seed": seed,
-            "train_s": train_s,
-            **provenance_fields,
-            "avg_return": float(np.mean([m["avg_return"] for m in levels.values()])),
-            "pc_success": float(np.mean([m["pc_success"] for m in levels.values()])),
-            "levels": levels,
-        }
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        return metrics
-    env_cfg = mujoco_env_config(bench, method, render_every=0)
+    env_cfg, suites = bench.evaluation_env_config(method), bench.suite_names()
     if cfg.eval_points == 1 or (method.trainer == "fast_train" and method.budget != "converged"):
         episodes = cfg.eval_episodes
         points = (
@@ -352,7 +296,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     for step, path in tqdm(points, desc=f"evaluating {bench_name}/{method_name}/seed{seed}", unit="ckpt"):
         if any(e["step"] == step for e in evaluations):
             continue
-        evaluation = evaluate_checkpoint(path, env_cfg, episodes, cfg.eval_batch_size, seed=eval_seed)
+        evaluation = evaluate_point(path, env_cfg, episodes, cfg.eval_batch_size, eval_seed, suites)
         evaluations.append({"step": step, **evaluation})
         log_path.write_text(json.dumps(evaluations, indent=2))
         if step != points[-1][0]:
@@ -471,7 +415,7 @@ def dagger_command(cfg, bench, method, seed, root, overrides, out) -> tuple[list
         f"--dataset_root={root}",
         f"--repo_id=local/{dataset_name(bench, method)}",
         f"--output_dir={out / 'train'}",
-        *env_flags(recording_env_config(bench, method)),
+        *env_flags(bench.recording_env_config(method)),
         f"--expert={bench.expert_choice}",
         f"--policy_type={method.policy_type}",
         f"--policy_overrides={json.dumps(overrides)}",

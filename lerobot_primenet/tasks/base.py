@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +36,17 @@ class Task:
     """The interface of one env type (``env_type`` = its ``EnvConfig`` type name)."""
 
     env_type: str = ""
+    # the fields of a sweep's benchmark (``bench.config.Benchmark``) and method (``Method``) that are fields
+    # of this env type's config; a benchmark's ``env_options`` and a method's ``env_overrides`` add to them
+    benchmark_fields: ClassVar[tuple[str, ...]] = ()
+    method_fields: ClassVar[tuple[str, ...]] = ()
+    # what one evaluation suite and one episode are called in a report ("traffic level", "routes"), and
+    # the metrics its per-suite table shows (key -> (header, decimals)); the first is a suite's headline
+    suite_label: ClassVar[str] = ""
+    episode_label: ClassVar[str] = "episodes"
+    suite_metrics: ClassVar[dict[str, tuple[str, int]]] = {}
+    # keyword arguments of ``diagnostics.run_diagnostics`` for this env type's datasets
+    diagnostics_options: ClassVar[dict] = {}
 
     def recording(self, env_cfg: EnvConfig, use_videos: bool = False) -> RecordingEnv:
         """The env of ``env_cfg`` (no rendering) with the dataset layout its rollouts are recorded in."""
@@ -44,6 +56,18 @@ class Task:
         """The privileged expert ``name`` (``"shipped"``: the env's default), acting on
         ``info["true_observation"]``."""
         raise NotImplementedError
+
+    def config(self, **fields) -> EnvConfig:
+        """The env type's config with these fields (the rest at their defaults)."""
+        return EnvConfig.get_choice_class(self.env_type)(**fields)
+
+    def demonstration_env(self, env_cfg: EnvConfig) -> EnvConfig:
+        """``env_cfg`` as a sweep records its demonstrations (and DAgger rolls out) in (default: unchanged)."""
+        return env_cfg
+
+    def evaluation_env(self, env_cfg: EnvConfig) -> EnvConfig:
+        """``env_cfg`` as a sweep evaluates its runs in (default: unchanged)."""
+        return env_cfg
 
     def default_frames(self, env_cfg: EnvConfig) -> int:
         """Demonstration transitions a recording takes when none are asked for."""
@@ -64,6 +88,10 @@ class Task:
     def episode_metrics(self, env: gym.vector.VectorEnv, n_episodes: int) -> dict:
         """Metrics beyond return and success over the ``n_episodes`` just evaluated in ``env``."""
         return {}
+
+    def suite_metric(self, summary: dict, key: str) -> float:
+        """Metric ``key`` (of ``suite_metrics``) of one suite's evaluation summary."""
+        return summary[key]
 
 
 def make_env(env_cfg: EnvConfig, render_mode: str | None = None) -> gym.Env:

@@ -3,6 +3,8 @@ experts trained with stable-baselines3 (shipped by name)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..envs.configuration_mujoco_pomdp import MujocoPOMDPEnv
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 from .base import RecordingEnv, Task, make_env, register_task
@@ -18,6 +20,8 @@ def action_feature(names: list[str]) -> dict:
 
 class MujocoPOMDPTask(Task):
     env_type = "mujoco_pomdp"
+    benchmark_fields = ("task", "pomdp", "episode_length")
+    method_fields = ("observation_keys",)
 
     def recording(self, env_cfg: MujocoPOMDPEnv, use_videos: bool = False) -> RecordingEnv:
         env = make_env(env_cfg)
@@ -44,6 +48,10 @@ class MujocoPOMDPTask(Task):
             f"{env_cfg.task} ({env_cfg.pomdp})",
             settings,
         )
+
+    def evaluation_env(self, env_cfg: MujocoPOMDPEnv) -> MujocoPOMDPEnv:
+        """No rendering: a sweep's evaluation keeps scores only."""
+        return replace(env_cfg, render_every=0)
 
     def default_frames(self, env_cfg: MujocoPOMDPEnv) -> int:
         return PAPER_FRAMES.get(env_cfg.task, 10_000)

@@ -25,6 +25,17 @@ EXPERT_STATE_KEY = "expert.state"  # the privileged state of each frame (PRIVILE
 
 
 DRIVING_FRAMES = 100_000  # demonstration transitions of the driving benchmark
+# a sweep's demonstrations (and DAgger's rollouts) draw one traffic level per route
+DEMONSTRATION_TRAFFIC = "mixed"
+# CARLA NoCrash's route metrics, per traffic level in a report (success first: the level's headline)
+NOCRASH_METRICS = {
+    "pc_success": ("success %", 0),
+    "pc_timeout": ("timeout %", 0),
+    "pc_collision": ("collision %", 0),
+    "pc_off_road": ("off-road %", 0),
+    "progress": ("progress %", 0),
+    "red_lights_per_route": ("red lights / route", 2),
+}
 
 
 def route_summary(routes: list[dict]) -> dict:
@@ -54,6 +65,12 @@ def observation_layout(policy_config) -> dict:
 
 class UrbanDrivingTask(Task):
     env_type = "urban_driving"
+    benchmark_fields = ("episode_length",)
+    suite_label = "traffic level"
+    episode_label = "routes"
+    suite_metrics = NOCRASH_METRICS
+    # the copycat diagnostics' speed (from the privileged state) and brake (the action's accel dimension)
+    diagnostics_options = {"accel_index": 1, "speed_key": EXPERT_STATE_KEY}
 
     def recording(self, env_cfg: UrbanDrivingEnv, use_videos: bool = False) -> RecordingEnv:
         env = make_env(env_cfg)
@@ -96,6 +113,9 @@ class UrbanDrivingTask(Task):
             {"task": env_cfg.task, **env_cfg.gym_kwargs, "storage": features[IMAGE_KEY]["dtype"]},
         )
 
+    def demonstration_env(self, env_cfg: UrbanDrivingEnv) -> UrbanDrivingEnv:
+        return replace(env_cfg, traffic=DEMONSTRATION_TRAFFIC)
+
     def default_frames(self, env_cfg: UrbanDrivingEnv) -> int:
         return DRIVING_FRAMES
 
@@ -122,6 +142,14 @@ class UrbanDrivingTask(Task):
         if len(routes) != n_episodes:
             raise RuntimeError(f"{len(routes)} route logs for {n_episodes} evaluated episodes.")
         return route_summary(routes)
+
+    def suite_metric(self, summary: dict, key: str) -> float:
+        """Red lights run per route is derived from the level's total, so summaries written before that
+        metric existed tabulate the same way: success alone does not count them (as in NoCrash), and on
+        this corridor a car that ignores every light can still finish."""
+        if key == "red_lights_per_route":
+            return summary["red_light_violations"] / summary["n_episodes"]
+        return summary[key]
 
 
 register_task(UrbanDrivingTask())
