@@ -83,16 +83,21 @@ def test_frames_do_not_show_steering_unlike_stock_vehicle():
     assert not np.array_equal(left, right)
 
 
-@pytest.mark.parametrize("options", [{}, {"signals": "heads", "view": "forward"}], ids=["top", "forward"])
-def test_lights_are_drawn_in_distinct_shades(options):
-    env = make_urban_driving_env(traffic="empty", **options)
+def frames_per_light_state(env, distance: float) -> list[np.ndarray]:
+    """The frame (as ints) with the first light ``distance`` m ahead, green, amber and red."""
     env.reset(seed=0)
     light = env.road.lights[0]
-    env.vehicle.position[0] = light.x - 20.0
-    shades = []
+    env.vehicle.position[0] = light.x - distance
+    frames = []
     for state in (GREEN, AMBER, RED):
         light.state = state
-        shades.append(env.render_frame())
+        frames.append(env.render_frame().astype(int))
+    return frames
+
+
+@pytest.mark.parametrize("options", [{}, {"signals": "heads", "view": "forward"}], ids=["top", "forward"])
+def test_lights_are_drawn_in_distinct_shades(options):
+    shades = frames_per_light_state(make_urban_driving_env(traffic="empty", **options), 20.0)
     assert not np.array_equal(shades[0], shades[1]) and not np.array_equal(shades[1], shades[2])
 
 
@@ -142,6 +147,19 @@ def test_the_forward_view_sees_the_road_in_perspective():
         sizes.append(int((env.render_frame().astype(int) != empty).sum()))
         env.road.vehicles.remove(car)
     assert sizes[0] > sizes[1] > sizes[2] > 0
+
+
+def test_the_forward_view_shows_each_signal_head_upright_and_only_there():
+    """The light's state changes the three stacked lamps of the upright head and no other pixel (the
+    ground under the camera has no flat head painted on the verge)."""
+    frames = frames_per_light_state(
+        make_urban_driving_env(traffic="empty", signals="heads", view="forward"), 10.0
+    )
+    changed = (frames[0] != frames[1]) | (frames[1] != frames[2]) | (frames[0] != frames[2])
+    rows, cols = np.nonzero(changed)
+    height, width = rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
+    assert width > 1 and height == 3 * width  # three square lamps, one above the other
+    assert changed.sum() == height * width  # one solid head, nothing elsewhere
 
 
 def test_camera_noise_and_lighting_change_the_frames_and_not_the_route():

@@ -423,9 +423,12 @@ class UrbanCorridorEnv(AbstractEnv):
         }
 
     # --- rendering -------------------------------------------------------------------------------------
-    def _draw(self, size: tuple[int, int], scaling: float, ego_position: float | None = None) -> WorldSurface:
+    def _draw(
+        self, size: tuple[int, int], scaling: float, ego_position: float | None = None, heads: bool = True
+    ) -> WorldSurface:
         """Draw the scene around the ego onto a (cached) highway-env world surface of ``size`` (W, H), the
-        ego at ``ego_position`` of the width (default: the config's)."""
+        ego at ``ego_position`` of the width (default: the config's). ``heads=False`` leaves the signal
+        heads out (the forward view's ground: its heads stand upright, drawn by the camera)."""
         surface = self._surfaces.get(size)
         if surface is None:
             surface = self._surfaces[size] = WorldSurface(size, 0, pygame.Surface(size))
@@ -444,7 +447,8 @@ class UrbanCorridorEnv(AbstractEnv):
                 colour, width = LIGHT_COLOURS[light.state], max(2, surface.pix(1.5))
             else:
                 colour, width = STOP_LINE, max(1, surface.pix(0.5))
-                self._draw_signal_head(surface, light, top, self.config["signal_lamp_m"])
+                if heads:
+                    self._draw_signal_head(surface, light, top, self.config["signal_lamp_m"])
             pygame.draw.rect(surface, colour, (x0, y0, width, y1 - y0))
         RoadGraphics.display_traffic(self.road, surface, offscreen=True)
         return surface
@@ -473,7 +477,7 @@ class UrbanCorridorEnv(AbstractEnv):
         pixel below the horizon looks up the road point it sees in a top-down drawing of the road ahead."""
         h, w = self.frame_shape
         size = (int(FORWARD_RANGE_M * FORWARD_SCALING), int(FORWARD_SPAN_M * FORWARD_SCALING))
-        ground = self._grey(self._draw(size, FORWARD_SCALING, ego_position=0.0))
+        ground = self._grey(self._draw(size, FORWARD_SCALING, ego_position=0.0, heads=False))
         ahead, across, seen = forward_view_map(h, w)
         centre = (self.vehicle.position[1] - self._road_centre) * FORWARD_SCALING + size[1] / 2
         rows = np.clip((across * FORWARD_SCALING + centre).astype(int), 0, size[1] - 1)
