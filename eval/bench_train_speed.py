@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import draccus
@@ -43,6 +43,10 @@ class TrainSpeedArgs:
     task: str = "Hopper-v5"  # MuJoCo task whose recorded data the methods train on (mujoco_pomdp only)
     env: str = "mujoco_pomdp"  # mujoco_pomdp or urban_driving (image models on driving frames)
     n_obs_steps: int | None = None  # history length (default: the policy's own; driving: 7)
+    # extra fields of the env's config, e.g. driving's {"view": "forward", "frame_height": 32, "frame_width": 64}
+    env_options: dict = field(default_factory=dict)
+    # extra policy-config fields for every method, e.g. {"image_encoder_channels": [32, 64]}
+    policy_options: dict = field(default_factory=dict)
     threads: int = 1  # torch threads
     out: str = "eval/results"  # folder of train_speed.md/.json (train_speed_driving.* for driving)
 
@@ -70,16 +74,20 @@ def main(argv: list[str] | None = None) -> dict:
     from lerobot_primenet.envs import MujocoPOMDPEnv
 
     root = Path(tempfile.mkdtemp()) / "dataset"
-    overrides = {}
+    overrides = dict(args.policy_options)
     if args.env == "urban_driving":
         from lerobot_primenet.envs import UrbanDrivingEnv
         from lerobot_primenet.experts.driving import DrivingExpert
 
-        args.task = "urban driving (64x128 grayscale frames)"
-        env_cfg, actor, frames = UrbanDrivingEnv(traffic="mixed"), expert_actor(DrivingExpert()), 600
+        env_cfg, actor, frames = (
+            UrbanDrivingEnv(traffic="mixed", **args.env_options),
+            expert_actor(DrivingExpert()),
+            600,
+        )
+        args.task = f"urban driving ({env_cfg.frame_height}x{env_cfg.frame_width} grayscale frames, {env_cfg.view} view)"
         overrides["n_obs_steps"] = args.n_obs_steps or 7
     else:
-        env_cfg, actor, frames = MujocoPOMDPEnv(task=args.task), None, 2000
+        env_cfg, actor, frames = MujocoPOMDPEnv(task=args.task, **args.env_options), None, 2000
         if args.n_obs_steps:
             overrides["n_obs_steps"] = args.n_obs_steps
     recorded = record_dataset(env_cfg, actor, "local/speed", root, frames, seed=0)
@@ -146,6 +154,8 @@ def main(argv: list[str] | None = None) -> dict:
         f"{args.threads} thread, interleaved rounds, one run)",
         "",
     ]
+    if args.policy_options:
+        lines[-1:] = [f"Policy options for every method: {json.dumps(args.policy_options)}.", ""]
     rows = [
         [m, f"{r['steps_per_s']:.0f}", f"{r['relative_to_' + base]:.2f}", r["parameters"]]
         for m, r in results.items()

@@ -67,3 +67,14 @@ def test_probe_runs_on_a_driving_recording(tmp_path):
     result = run_probe(ProbeConfig(dataset_root=str(tmp_path / "d"), repo_id="local/d", steps=5))
     assert result["held_out_windows"] > 0
     assert all(0.0 <= v <= 1.0 for scores in result["r2"].values() for v in scores.values())
+
+
+def test_small_frames_take_the_policies_shallower_encoder(tmp_path):
+    """A frame too small for three convolutions is probed with the channels its policies use."""
+    moving_block_recording(tmp_path / "small", episodes=4, length=10, size=24)
+    cfg = ProbeConfig(dataset_root=str(tmp_path / "small"), repo_id="test/blocks", history=2, steps=5)
+    with pytest.raises(ValueError, match="too small for the CNN encoder"):
+        run_probe(cfg)
+    cfg.encoder_channels = [32, 64]
+    result = run_probe(cfg)
+    assert all(0.0 <= v <= 1.0 for scores in result["r2"].values() for v in scores.values())

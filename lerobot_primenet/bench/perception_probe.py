@@ -20,7 +20,7 @@ with Adam on standardised targets.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import draccus
@@ -60,6 +60,8 @@ class ProbeConfig:
     batch_size: int = 64
     lr: float = 1e-3
     seed: int = 0
+    # the CNN's convolution channels: the policies' image_encoder_channels for the frame probed
+    encoder_channels: list[int] = field(default_factory=lambda: [32, 64, 64])
     results: str | None = None  # table folder; None = eval/results/perception_probe_<dataset folder>
 
 
@@ -96,7 +98,7 @@ def probe_input(
     y = (y - mean) / std
     _, channels, height, width = frames(train[:1]).shape
     model = nn.Sequential(
-        ImageEncoder(channels, height, width, (32, 64, 64), 256), nn.Linear(256, y.shape[1])
+        ImageEncoder(channels, height, width, tuple(cfg.encoder_channels), 256), nn.Linear(256, y.shape[1])
     )
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     generator = torch.Generator().manual_seed(cfg.seed)
@@ -146,6 +148,11 @@ def run_probe(cfg: ProbeConfig) -> dict:
     }
 
 
+def _channels_note(cfg: ProbeConfig) -> str:
+    default = ProbeConfig().encoder_channels
+    return "" if cfg.encoder_channels == default else f", CNN channels {cfg.encoder_channels}"
+
+
 def main(argv: list[str] | None = None) -> str:
     cfg = draccus.parse(ProbeConfig, args=argv)
     if not cfg.dataset_root:
@@ -156,7 +163,7 @@ def main(argv: list[str] | None = None) -> str:
     lines = [
         f"Perception probe of `{cfg.dataset_root}`: held-out R² (clipped at 0) of a small-CNN regressor, "
         f"{result['train_windows']} training and {result['held_out_windows']} held-out windows "
-        f"({cfg.held_out:.0%} of the episodes), {cfg.steps} Adam steps per input. Shortcut inputs: "
+        f"({cfg.held_out:.0%} of the episodes), {cfg.steps} Adam steps per input{_channels_note(cfg)}. Shortcut inputs: "
         f"{', '.join(SHORTCUT_TARGETS)}; causes: the rest.",
         "",
     ]
