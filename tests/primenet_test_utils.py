@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import logging
+import subprocess
 import sys
+import threading
+import traceback
 
 import torch
 from torch.utils.data import default_collate
@@ -107,3 +110,33 @@ def lerobot_script(monkeypatch, name: str, args: list[str]) -> None:
     finally:
         root.handlers[:] = handlers
         root.setLevel(level)
+
+
+def sweep_runs_in_process(monkeypatch) -> None:
+    """The commands a sweep starts (one run: ``bench.sweep --benchmark=...``; its trainer: ``fast_train``,
+    ``dagger``) run in this process from their own command lines, one at a time, instead of in fresh
+    Python processes: what the test checks is the same, without a torch import per command. Any other
+    command still runs as a subprocess."""
+    from lerobot_primenet import dagger
+    from lerobot_primenet.bench import sweep
+
+    modules = {
+        "lerobot_primenet.bench.sweep": sweep.main,
+        "lerobot_primenet.fast_train": lambda args: lerobot_script(monkeypatch, "primenet-train-fast", args),
+        "lerobot_primenet.dagger": dagger.main,
+    }
+    real_run, one_at_a_time = subprocess.run, threading.RLock()
+
+    def run_here(command, check=False, **kwargs):
+        if command[1:2] != ["-m"] or command[2] not in modules:
+            return real_run(command, check=check, **kwargs)
+        with one_at_a_time:
+            try:
+                modules[command[2]](command[3:])
+            except Exception:
+                if check:
+                    raise subprocess.CalledProcessError(1, command, stderr=traceback.format_exc()) from None
+                return subprocess.CompletedProcess(command, 1, "", traceback.format_exc())
+        return subprocess.CompletedProcess(command, 0, "", "")
+
+    monkeypatch.setattr(subprocess, "run", run_here)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from primenet_test_utils import sweep_runs_in_process
 
 from lerobot_primenet.bench.budget import reference_train_s, seconds_per_step, steps_for_seconds
 from lerobot_primenet.bench.config import Method
@@ -53,7 +54,7 @@ def test_a_budget_other_than_steps_is_refused_where_it_cannot_apply():
 
 
 @pytest.mark.slow
-def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path):
+def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path, monkeypatch):
     from lerobot_primenet.bench.config import SweepConfig
     from lerobot_primenet.bench.sweep import missing_runs, sweep
 
@@ -91,6 +92,7 @@ def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path):
     assert [run[1] for run in missing_runs(SweepConfig.load(path))] == ["bc", "converged", "timed"]
     # the reference's time as its run recorded it (its start-up would dominate a real one this small)
     _fake_run(tmp_path / "bench", "hopper_nv", "bc", 0, 4.0)
+    sweep_runs_in_process(monkeypatch)
     sweep(path, jobs=2)
     runs = tmp_path / "bench/runs/hopper_nv"
     reference = json.loads((runs / "bc/seed0/metrics.json").read_text())

@@ -16,7 +16,11 @@ pytestmark = pytest.mark.slow  # subprocess runs of the CLIs
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 # the quick start's budget flags, shrunk so the test takes seconds
-SMALLER = {"--steps=20000": "--steps=20", "--eval.n_episodes=10": "--eval.n_episodes=1"}
+SMALLER = {
+    "--steps=20000": "--steps=20",
+    "--batch_size=64": "--batch_size=8",
+    "--eval.n_episodes=10": "--eval.n_episodes=1",
+}
 
 
 def quick_start_commands() -> list[str]:

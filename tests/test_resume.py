@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from primenet_test_utils import sweep_runs_in_process
 from safetensors.torch import load_file
 
 pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
@@ -125,6 +126,7 @@ def test_sweep_resumes_a_run_stopped_mid_training(tmp_path, monkeypatch):
         )
         return path
 
+    sweep_runs_in_process(monkeypatch)
     straight_cfg = SweepConfig.load(config(tmp_path / "straight"))
     straight = run_module.run_one(straight_cfg, "hopper_po", "bc", 0)
     straight_run = tmp_path / "straight/runs/hopper_po/bc/seed0"

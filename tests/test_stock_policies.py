@@ -8,13 +8,18 @@ import json
 
 import pytest
 
-pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
+pytestmark = pytest.mark.slow  # whole sweeps: recording, training and evaluation runs
 
 
-def run_tiny_sweep(tmp_path, benchmark: dict, methods: list[dict], steps: int, batch_size: int) -> dict:
-    """One seed, one evaluation episode: the sweep end to end at a smoke-test budget."""
+def run_tiny_sweep(
+    tmp_path, monkeypatch, benchmark: dict, methods: list[dict], steps: int, batch_size: int
+) -> dict:
+    """One seed, one evaluation episode: the sweep end to end at a smoke-test budget (in this process)."""
+    from primenet_test_utils import sweep_runs_in_process
+
     from lerobot_primenet.bench.sweep import sweep
 
+    sweep_runs_in_process(monkeypatch)
     config = {
         "out": str(tmp_path / "bench"),
         "seeds": [0],
@@ -30,7 +35,7 @@ def run_tiny_sweep(tmp_path, benchmark: dict, methods: list[dict], steps: int, b
     return sweep(path, jobs=2)
 
 
-def test_act_and_diffusion_run_through_the_sweep(tmp_path):
+def test_act_and_diffusion_run_through_the_sweep(tmp_path, monkeypatch):
     from lerobot.datasets import LeRobotDataset
 
     small = {
@@ -74,7 +79,7 @@ def test_act_and_diffusion_run_through_the_sweep(tmp_path):
             },
         },
     ]
-    table = run_tiny_sweep(tmp_path, hopper, methods, steps=3, batch_size=8)
+    table = run_tiny_sweep(tmp_path, monkeypatch, hopper, methods, steps=3, batch_size=8)
     assert set(table["hopper"]) == {"act", "diffusion"}
     root = tmp_path / "bench/datasets/hopper__agent_pos+environment_state"
     dataset = LeRobotDataset("local/hopper__agent_pos+environment_state", root=root)
@@ -85,7 +90,7 @@ def test_act_and_diffusion_run_through_the_sweep(tmp_path):
         assert metrics["n_episodes"] == 1
 
 
-def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
+def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path, monkeypatch):
     """The driving frames go to the stock policies' torchvision backbones as 3 channels, with the blank
     state Diffusion and VQ-BeT require; evaluation reads that layout back from each checkpoint."""
     from lerobot.datasets import LeRobotDataset
@@ -151,7 +156,7 @@ def test_act_diffusion_and_vqbet_run_through_the_sweep_on_driving(tmp_path):
             },
         },
     ]
-    table = run_tiny_sweep(tmp_path, driving, methods, steps=4, batch_size=4)
+    table = run_tiny_sweep(tmp_path, monkeypatch, driving, methods, steps=4, batch_size=4)
     assert set(table["driving"]) == {"act", "diffusion", "vqbet"}
     name = "driving__blank_state=true__image_channels=3"
     item = LeRobotDataset(f"local/{name}", root=tmp_path / "bench/datasets" / name)[5]

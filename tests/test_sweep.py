@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow  # subprocess runs of the CLIs / trainers
+pytestmark = pytest.mark.slow  # whole sweeps: recording, training and evaluation runs
 
 
 def dagger_method(rounds: int, query_budget: int) -> dict:
@@ -21,7 +21,9 @@ def dagger_method(rounds: int, query_budget: int) -> dict:
     }
 
 
-def test_sweep_runs_tabulates_and_resumes(tmp_path):
+def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
+    from primenet_test_utils import sweep_runs_in_process
+
     from lerobot_primenet.bench.config import SweepConfig
     from lerobot_primenet.bench.run import run_command
     from lerobot_primenet.bench.sweep import main, sweep
@@ -51,6 +53,7 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path):
     }
     path = tmp_path / "sweep.json"
     path.write_text(json.dumps(config))
+    sweep_runs_in_process(monkeypatch)
     table = sweep(path, jobs=2)
     assert set(table["hopper_po"]) == {"bc", "primenet_middle", "dagger"}
     dagger_log = json.loads(
@@ -365,11 +368,14 @@ def test_action_spread_is_zero_for_a_constant_policy_and_one_for_the_demonstrato
     assert action_spread(demonstrated * torch.tensor([0.5, 2.0]), demonstrated) == pytest.approx([0.5, 2.0])
 
 
-def test_protocol_sweep_evaluates_during_training_and_scores_the_last_evaluations(tmp_path):
+def test_protocol_sweep_evaluates_during_training_and_scores_the_last_evaluations(tmp_path, monkeypatch):
     """Epoch budget, evaluation points, last-k score, learning curves, a method's own seeds and DAgger's
     per-pass epochs, on a tiny benchmark."""
+    from primenet_test_utils import sweep_runs_in_process
+
     from lerobot_primenet.bench.sweep import sweep
 
+    sweep_runs_in_process(monkeypatch)
     config = {
         "out": str(tmp_path / "bench"),
         "seeds": [0],
