@@ -213,14 +213,14 @@ def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str
 
 
 def render_table(cfg: SweepConfig, table: dict) -> str:
-    driving = [
+    suite_tables = [
         render_suite_table(cfg, b, table[b.name]) for b in cfg.benchmarks if per_suite(b) and b.name in table
     ]
     benches = [b for b in cfg.benchmarks if b.name in table and not per_suite(b)]
     demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
     footer = [*_incomplete_note(cfg, table), f"Demonstrators: {demonstrators}.", *_commits_note(table)]
     if not benches:
-        return "\n".join([*driving, *footer]) + "\n"
+        return "\n".join([*suite_tables, *footer]) + "\n"
     budget = (
         f"{cfg.steps} steps"
         if all(b.epochs is None for b in benches)
@@ -243,7 +243,7 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
     for start in range(0, len(benches), BENCHMARKS_PER_TABLE):
         lines += ["", *_returns_table(cfg, table, benches[start : start + BENCHMARKS_PER_TABLE])]
     lines += ["", *_headroom_table(cfg, table, benches)]
-    return "\n".join([*lines, "", *driving, "", *footer]) + "\n"
+    return "\n".join([*lines, "", *suite_tables, "", *footer]) + "\n"
 
 
 HEADROOM_ROWS = ("vanilla_bc", "dagger")
