@@ -47,6 +47,8 @@ def test_readme_quick_start_records_trains_and_evaluates(tmp_path):
             command = command.replace(big, small)
         if command.startswith("primenet-record"):
             command += " --frames=300"
+        if command.startswith("lerobot-train"):
+            command += " --num_workers=0"  # 20 steps: starting four loader processes would be most of the run
         done = subprocess.run(shlex.split(command), cwd=tmp_path, env=env, capture_output=True, text=True)
         assert done.returncode == 0, f"{command}\n{done.stderr[-3000:]}"
     assert (tmp_path / "outputs/primenet_hopper/checkpoints/last/pretrained_model/config.json").exists()
