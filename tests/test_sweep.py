@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -105,7 +106,11 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     assert report["samples"] == 16 and "dozeta_effect" in report
     assert (tmp_path / "diag/table.md").read_text() == text + "\n"
     # a report made on another number of windows is redone, so the table never mixes sample counts
-    copycat_diagnostics.main([f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"])
+    # (this time from the command line, as `python eval/copycat_diagnostics.py ...` gives it)
+    monkeypatch.setattr(
+        sys, "argv", ["x", f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"]
+    )
+    copycat_diagnostics.main()
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
     # a run still training (no metrics.json yet) is left out: its last checkpoint is not its final one

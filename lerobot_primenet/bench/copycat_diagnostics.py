@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,8 +128,10 @@ class SweepRunsArgs:
 
 
 def parse_runs_args(argv: list[str] | None, samples: int) -> SweepRunsArgs:
-    """:class:`SweepRunsArgs` from the command line, ``samples`` windows per run by default."""
-    args = draccus.parse(SweepRunsArgs, args=["--samples", str(samples), *(argv or [])])
+    """:class:`SweepRunsArgs` from ``argv`` (None: the process's command line), ``samples`` windows per run
+    by default."""
+    flags = sys.argv[1:] if argv is None else argv
+    args = draccus.parse(SweepRunsArgs, args=["--samples", str(samples), *flags])
     if not args.config:
         raise ValueError("--config is required: the sweep config whose runs to read.")
     return args
