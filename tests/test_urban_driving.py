@@ -212,6 +212,17 @@ def test_route_time_limit_is_a_timeout():
     assert infos[-1]["outcome"] == "timeout_route" and len(infos) - 1 == 20
 
 
+def test_route_summary_tells_a_car_that_stood_still_from_one_out_of_time():
+    from lerobot_primenet.tasks.urban_driving import route_summary
+
+    routes = []
+    for options, policy in (({"standstill_limit_s": 3.0}, [0.0, -1.0]), ({"time_limit_s": 4.0}, [0.0, 0.2])):
+        env = make_urban_driving_env(traffic="empty", **options)
+        routes.append(rollout(env, 0, lambda info, a=policy: np.array(a))[1][-1])
+    summary = route_summary(routes)
+    assert summary["pc_timeout"] == 100.0 and summary["pc_timeout_standstill"] == 50.0
+
+
 @pytest.mark.parametrize("traffic", TRAFFIC_LEVELS)
 def test_expert_completes_routes_with_full_stops(traffic):
     env = make_urban_driving_env(traffic=traffic)

@@ -39,13 +39,16 @@ NOCRASH_METRICS = {
 
 
 def route_summary(routes: list[dict]) -> dict:
-    """CARLA NoCrash's metrics over routes: % success / collision / timeout (+ off-road), mean % progress."""
+    """CARLA NoCrash's metrics over routes: % success / collision / timeout (+ off-road), mean % progress.
+    ``pc_timeout_standstill`` is the share of routes that timed out standing still (longer than the env's
+    ``standstill_limit_s``): the car stopped and did not get going again, the inertia problem."""
     n = len(routes)
     return {
         "pc_success": 100.0 * sum(r["is_success"] for r in routes) / n,
         "pc_collision": 100.0 * sum(r["collision"] for r in routes) / n,
         "pc_off_road": 100.0 * sum(r["off_road"] for r in routes) / n,
         "pc_timeout": 100.0 * sum(r["timeout"] for r in routes) / n,
+        "pc_timeout_standstill": 100.0 * sum(r["outcome"] == "timeout_standstill" for r in routes) / n,
         "n_timeout": int(sum(r["timeout"] for r in routes)),
         "progress": float(sum(r["progress"] for r in routes) / n),
         "red_light_violations": int(sum(r["red_light_violations"] for r in routes)),
