@@ -1,19 +1,20 @@
 """Training speed of each policy type relative to vanilla BC, measured in one run.
 
     python eval/bench_train_speed.py [--methods='[primenet, bc]'] [--steps=300] [--batch_size=64]
-    python eval/bench_train_speed.py --env=urban_driving --steps=60   # image models, 7-frame history
+    python eval/bench_train_speed.py --benchmark=driving --steps=60 --name=train_speed_driving
 
 Every method is built by LeRobot's own factories (``make_policy`` / ``make_pre_post_processors``) on the
-same recorded dataset (Hopper, or driving frames with ``--env=urban_driving``), and trained with its Adam preset on the same pre-collated, preprocessed
-batches, so the numbers compare the methods' optimisation steps (forward + backward + Adam), not data
-loading. Methods are timed in interleaved rounds so that background load hits all of them alike.
-Writes ``train_speed.md`` / ``train_speed.json`` (``train_speed_driving.*`` for driving) to ``--out``
-(default ``eval/results``).
+same dataset, recorded in the env of a sweep's benchmark piece (``configs/tasks/<benchmark>.json``: its
+env options and every-method policy flags, e.g. driving's 7-frame history), and trained with its Adam
+preset on the same pre-collated, preprocessed batches, so the numbers compare the methods' optimisation
+steps (forward + backward + Adam), not data loading. Methods are timed in interleaved rounds so that
+background load hits all of them alike. Writes ``<name>.md`` / ``<name>.json`` to ``--out``.
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -24,11 +25,12 @@ import pandas as pd
 import torch
 from torch.utils.data import default_collate
 
+from lerobot_primenet.bench.config import TASK_PIECES, Benchmark, compose
 from lerobot_primenet.common.provenance import provenance
 from lerobot_primenet.common.tables import markdown_lines
 from lerobot_primenet.policies import METHODS
 
-ENVS = ("mujoco_pomdp", "urban_driving")
+PIECES = Path(__file__).resolve().parents[1] / "configs" / TASK_PIECES
 
 
 @dataclass
@@ -40,15 +42,17 @@ class TrainSpeedArgs:
     steps: int = 300  # timed steps per method
     rounds: int = 5  # interleaved timing rounds
     batch_size: int = 64  # samples per optimisation step
-    task: str = "Hopper-v5"  # MuJoCo task whose recorded data the methods train on (mujoco_pomdp only)
-    env: str = "mujoco_pomdp"  # mujoco_pomdp or urban_driving (image models on driving frames)
-    n_obs_steps: int | None = None  # history length (default: the policy's own; driving: 7)
+    # the sweep benchmark piece (configs/tasks/<name>.json) whose env and policy flags the methods train with
+    benchmark: str = "hopper_noisy_velocity"
+    frames: int = 2000  # transitions recorded (by a random actor: the timing does not depend on them)
+    n_obs_steps: int | None = None  # history length (default: the benchmark's flag, else the policy's own)
     # extra fields of the env's config, e.g. driving's {"view": "forward", "frame_height": 32, "frame_width": 64}
     env_options: dict = field(default_factory=dict)
     # extra policy-config fields for every method, e.g. {"image_encoder_channels": [32, 64]}
     policy_options: dict = field(default_factory=dict)
     threads: int = 1  # torch threads
-    out: str = "eval/results"  # folder of train_speed.md/.json (train_speed_driving.* for driving)
+    out: str = "eval/results"  # folder of the results
+    name: str = "train_speed"  # file stem of the results (<name>.md, <name>.json)
 
 
 def build(policy_type: str, dataset, overrides: dict):
@@ -63,34 +67,21 @@ def build(policy_type: str, dataset, overrides: dict):
 
 def main(argv: list[str] | None = None) -> dict:
     args = draccus.parse(TrainSpeedArgs, args=argv)
-    if args.env not in ENVS:
-        raise ValueError(f"--env={args.env!r} is not one of {', '.join(ENVS)}")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
     from lerobot.datasets import LeRobotDataset
 
-    from lerobot_primenet.datasets import expert_actor, record_dataset
-    from lerobot_primenet.envs import MujocoPOMDPEnv
+    from lerobot_primenet.datasets import record_dataset
 
+    piece = compose(args.benchmark, PIECES)
+    bench = Benchmark(**{**piece, "env_options": {**piece.get("env_options", {}), **args.env_options}})
+    env_cfg = bench.env_task.demonstration_env(bench.env_config())
+    overrides = {**bench.policy_overrides, **args.policy_options}
+    if args.n_obs_steps:
+        overrides["n_obs_steps"] = args.n_obs_steps
     root = Path(tempfile.mkdtemp()) / "dataset"
-    overrides = dict(args.policy_options)
-    if args.env == "urban_driving":
-        from lerobot_primenet.envs import UrbanDrivingEnv
-        from lerobot_primenet.experts.driving import DrivingExpert
-
-        env_cfg, actor, frames = (
-            UrbanDrivingEnv(traffic="mixed", **args.env_options),
-            expert_actor(DrivingExpert()),
-            600,
-        )
-        args.task = f"urban driving ({env_cfg.frame_height}x{env_cfg.frame_width} grayscale frames, {env_cfg.view} view)"
-        overrides["n_obs_steps"] = args.n_obs_steps or 7
-    else:
-        env_cfg, actor, frames = MujocoPOMDPEnv(task=args.task, **args.env_options), None, 2000
-        if args.n_obs_steps:
-            overrides["n_obs_steps"] = args.n_obs_steps
-    recorded = record_dataset(env_cfg, actor, "local/speed", root, frames, seed=0)
+    recorded = record_dataset(env_cfg, None, "local/speed", root, args.frames, seed=0)
     runs = {}
     methods = args.methods or ["bc", *(name for name in METHODS if name != "bc")]
     for method in methods:
@@ -132,6 +123,7 @@ def main(argv: list[str] | None = None) -> dict:
                 step(run, i)
             run["seconds"] += time.perf_counter() - start
     total_steps = per_round * args.rounds
+    shutil.rmtree(root.parent, ignore_errors=True)
     base = methods[0]
     results = {
         m: {
@@ -143,17 +135,20 @@ def main(argv: list[str] | None = None) -> dict:
     }
     meta = {
         **provenance("python eval/bench_train_speed.py", argv),
-        "task": args.task,
+        "benchmark": args.benchmark,
+        "task": recorded.meta.tasks.index[0],
         "overrides": overrides,
         "batch_size": args.batch_size,
         "timed_steps_per_method": total_steps,
         "torch_threads": args.threads,
     }
     lines = [
-        f"Training speed on {args.task} (batch {args.batch_size}, {total_steps} optimisation steps each, "
+        f"Training speed on benchmark `{args.benchmark}`, {meta['task']} (batch {args.batch_size}, {total_steps} optimisation steps each, "
         f"{args.threads} thread, interleaved rounds, one run)",
         "",
     ]
+    if args.env_options:
+        lines[-1:] = [f"Env options: {json.dumps(args.env_options)}.", ""]
     if args.policy_options:
         lines[-1:] = [f"Policy options for every method: {json.dumps(args.policy_options)}.", ""]
     rows = [
@@ -166,9 +161,8 @@ def main(argv: list[str] | None = None) -> dict:
     table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = "train_speed_driving" if args.env == "urban_driving" else "train_speed"
-    (out / f"{stem}.md").write_text(table)
-    (out / f"{stem}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
+    (out / f"{args.name}.md").write_text(table)
+    (out / f"{args.name}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
     print(table)
     return results
 

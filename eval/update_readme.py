@@ -35,6 +35,7 @@ from pathlib import Path
 import draccus
 import pandas as pd
 
+from lerobot_primenet.bench.config import Benchmark
 from lerobot_primenet.bench.verdict import is_sweep as sweep_results
 from lerobot_primenet.common.tables import markdown_lines
 
@@ -230,28 +231,30 @@ BENCHMARK_COLUMNS = [
 def settings(data: dict) -> list[str]:
     """The settings section of a sweep page, from the config recorded in its results.json."""
     cfg = data["config"]
+    benches = [Benchmark(**b) for b in cfg["benchmarks"]]
+    tasks = {b.env: b.env_task for b in benches}
+    per_suite = "".join(
+        f" ({t.episode_label} per {t.suite_label} on {env})" for env, t in tasks.items() if t.suite_label
+    )
     lines = [
         "## Settings",
         "",
         f"Command: `{data.get('command', '')}` at commit {data.get('commit', '?')}, {data.get('date', '?')}. "
         f"Training: {budget(cfg)}, batch {cfg.get('batch_size')}; seeds {cfg.get('seeds')}; "
-        f"{cfg.get('eval_episodes')} evaluation episodes (routes per traffic level on driving) per seed. "
+        f"{cfg.get('eval_episodes')} evaluation episodes{per_suite} per seed. "
         "Flags as recorded in results.json, on top of the defaults of the commit it names.",
         "",
     ]
     benchmarks, methods = [], []
-    for b in cfg["benchmarks"]:
-        driving = b.get("env") == "urban_driving"
-        where = ", ".join(b.get("suites") or b.get("traffic_levels", [])) if driving else b.get("task", "")
-        view = (b.get("env_options") or {}).get("view", "top")
-        obs = ("top-down frames" if view == "top" else f"{view}-view frames") if driving else b.get("pomdp", "")
+    for b, bench in zip(cfg["benchmarks"], benches, strict=True):
+        where, obs = bench.env_task.setting(bench.env_config(), bench.suite_names())
         demo = b.get("expert") or b.get("demonstrator", "")
         if b.get("dart_noise_std"):
             demo += f" + DART (std {b['dart_noise_std']}, {b.get('dart_noise_fraction', 1.0):.0%} of steps)"
         benchmarks.append(
             [
                 b["name"],
-                b.get("env", "mujoco_pomdp"),
+                bench.env,
                 where,
                 obs,
                 f"{b.get('frames')} frames",

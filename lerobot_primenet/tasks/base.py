@@ -93,6 +93,11 @@ class Task:
         """Metric ``key`` (of ``suite_metrics``) of one suite's evaluation summary."""
         return summary[key]
 
+    def setting(self, env_cfg: EnvConfig, suites: list[str]) -> tuple[str, str]:
+        """(scene, observation) of a benchmark in ``env_cfg`` scored over ``suites``, as a results page's
+        settings table names them (default: the suites, and no observation note)."""
+        return ", ".join(suites), ""
+
 
 def make_env(env_cfg: EnvConfig, render_mode: str | None = None) -> gym.Env:
     """One env of ``env_cfg``, built as ``lerobot-eval`` builds its envs: ``gym.make`` on the config's

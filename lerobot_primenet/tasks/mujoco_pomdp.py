@@ -53,6 +53,9 @@ class MujocoPOMDPTask(Task):
         """No rendering: a sweep's evaluation keeps scores only."""
         return replace(env_cfg, render_every=0)
 
+    def setting(self, env_cfg: MujocoPOMDPEnv, suites: list[str]) -> tuple[str, str]:
+        return env_cfg.task, env_cfg.pomdp
+
     def default_frames(self, env_cfg: MujocoPOMDPEnv) -> int:
         return PAPER_FRAMES.get(env_cfg.task, 10_000)
 

@@ -154,5 +154,9 @@ class UrbanDrivingTask(Task):
             return summary["red_light_violations"] / summary["n_episodes"]
         return summary[key]
 
+    def setting(self, env_cfg: UrbanDrivingEnv, suites: list[str]) -> tuple[str, str]:
+        view = "top-down frames" if env_cfg.view == "top" else f"{env_cfg.view}-view frames"
+        return ", ".join(suites), view
+
 
 register_task(UrbanDrivingTask())
