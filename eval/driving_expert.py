@@ -40,7 +40,9 @@ class DrivingExpertArgs:
     noise_std: float = DEFAULT_NOISE["std"]  # std of the DART noise bursts (noisy rows)
     noise_fraction: float = DEFAULT_NOISE["fraction"]  # fraction of steps in a DART burst (noisy rows)
     signals: str = "bars"  # how lights are drawn in the observed frame: bars or heads
-    frame_height: int = 64  # [px] of the observed frame, across the road
+    view: str = "top"  # the observed frame: top (from above) or forward (a camera looking down the road)
+    frame_height: int = 64  # [px] of the observed frame
+    frame_width: int = 128  # [px] of the observed frame
     out: str = str(ROOT / "eval/results/driving_expert")  # folder of table.md and results.json
 
 
@@ -60,9 +62,9 @@ def run_level(
             action = expert(info["true_observation"])
             if noise:
                 action = np.clip(noise(action, rng), -1, 1)
-            start = time.perf_counter()
+            start = time.process_time()
             obs, _, terminated, truncated, info = env.step(action)
-            env_time += time.perf_counter() - start
+            env_time += time.process_time() - start
             steps += 1
             done = terminated or truncated
         outcomes[info["outcome"]] += 1
@@ -127,7 +129,12 @@ def main(argv: list[str] | None = None) -> dict:
                 args.episodes,
                 noise,
                 seed=0,
-                frame={"signals": args.signals, "frame_height": args.frame_height},
+                frame={
+                    "signals": args.signals,
+                    "view": args.view,
+                    "frame_height": args.frame_height,
+                    "frame_width": args.frame_width,
+                },
             )
     lines = [
         f"Privileged expert on the urban corridor ({args.light_mode} lights, signals drawn as {args.signals}), "
@@ -138,9 +145,9 @@ def main(argv: list[str] | None = None) -> dict:
     ]
     lines += [
         "",
-        f"env steps/s: time inside env.step (3 simulation steps + the {args.frame_height}x128 observation "
-        "frame), one core,",
-        "while other jobs shared the machine.",
+        f"env steps/s: CPU seconds of this process inside env.step (3 simulation steps + the "
+        f"{args.frame_height}x{args.frame_width} {args.view}-view observation frame), one core; other jobs",
+        "on the machine do not count against it.",
         "",
         f"Command: `{prov['command']}`, commit {prov['commit']}, {prov['date']}.",
     ]

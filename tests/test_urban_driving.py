@@ -7,6 +7,7 @@ import pytest
 
 pytest.importorskip("highway_env")
 
+import pygame  # noqa: E402
 from highway_env.road.road import Road  # noqa: E402
 from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 
@@ -14,8 +15,20 @@ from lerobot_primenet.datasets import expert_actor, read_recording_info, record_
 from lerobot_primenet.datasets.recording import DARTNoise  # noqa: E402
 from lerobot_primenet.envs import UrbanDrivingEnv  # noqa: E402
 from lerobot_primenet.envs.configuration_urban_driving import PRIVILEGED_FEATURES  # noqa: E402
-from lerobot_primenet.envs.urban_corridor import AMBER, GREEN, RED, should_stop  # noqa: E402
+from lerobot_primenet.envs.urban_corridor import (  # noqa: E402
+    AMBER,
+    GREEN,
+    RED,
+    CorridorRoad,
+    clearly_apart,
+    moving_box,
+    should_stop,
+)
 from lerobot_primenet.envs.urban_driving import (  # noqa: E402
+    FORWARD_RANGE_M,
+    FORWARD_SCALING,
+    FORWARD_SPAN_M,
+    LUMINANCE,
     TRAFFIC_LEVELS,
     UrbanCorridorEnv,
     make_urban_driving_env,
@@ -265,6 +278,66 @@ def test_vectorised_neighbour_search_matches_highway_env():
             )
             checked += 1
     assert checked > 20
+
+
+def test_pairs_the_collision_check_skips_are_ones_highway_env_leaves_alone():
+    """Random nearby pairs (same lane, side by side, mid lane change, at speed): wherever the quick
+    separating-axis test skips a pair, highway-env's own test finds neither a collision nor a coming one."""
+    env = make_urban_driving_env(traffic="empty")
+    env.reset(seed=0)
+    rng, dt = np.random.default_rng(0), 1 / 15
+    skipped = checked = 0
+    for _ in range(3000):
+        a, b = (Vehicle(env.road, [0.0, 0.0]) for _ in range(2))
+        for v in (a, b):
+            v.position = np.array([300.0 + rng.uniform(0, 10), rng.choice([0.0, 4.0]) + rng.normal(0, 1)])
+            v.heading, v.speed = rng.normal(0, 0.15), rng.uniform(0, 20)
+        intersecting, will_intersect, _ = a._is_colliding(b, dt)
+        if clearly_apart(moving_box(a, dt), moving_box(b, dt)):
+            skipped += 1
+            assert not intersecting and not will_intersect
+        checked += intersecting or will_intersect
+    assert skipped > 1000 and checked > 100  # both kinds of pair were drawn
+
+
+def test_dense_traffic_runs_as_with_highway_envs_collision_check_on_every_close_pair(monkeypatch):
+    """The road's collision step with the quick test gives the same routes, bit for bit, as highway-env's
+    ``handle_collisions`` on every pair close along x; the ego drives into the traffic to make contacts."""
+
+    def every_close_pair(road, dt):
+        order = sorted(road.vehicles, key=lambda v: v.position[0])
+        for i, vehicle in enumerate(order):
+            for other in order[i + 1 :]:
+                if other.position[0] - vehicle.position[0] > 2 * Vehicle.LENGTH:
+                    break
+                vehicle.handle_collisions(other, dt)
+
+    def states(env):
+        return [(*v.position, v.heading, v.speed, v.crashed) for v in env.road.vehicles]
+
+    def drive(seed):
+        env = make_urban_driving_env(traffic="dense", signals="heads", view="forward")
+        rng = np.random.default_rng(seed)
+        frames, info = rollout(env, seed, lambda info: np.array([rng.normal(0, 0.3), 1.0]), steps=150)
+        return frames, [i["outcome"] for i in info], states(env)
+
+    runs = [drive(seed) for seed in range(3)]
+    monkeypatch.setattr(CorridorRoad, "_collide", every_close_pair)
+    assert "collision" in [outcomes[-1] for _, outcomes, _ in runs]
+    for seed, (frames, outcomes, final) in enumerate(runs):
+        ref_frames, ref_outcomes, ref_final = drive(seed)
+        assert np.array_equal(frames, ref_frames) and outcomes == ref_outcomes and final == ref_final
+
+
+def test_forward_view_greys_only_the_pixels_it_samples_as_the_whole_drawing_would_be():
+    env = make_urban_driving_env(traffic="dense", signals="heads", view="forward")
+    env.reset(seed=2)
+    size = (int(FORWARD_RANGE_M * FORWARD_SCALING), int(FORWARD_SPAN_M * FORWARD_SCALING))
+    surface = env._draw(size, FORWARD_SCALING, ego_position=0.0, heads=False)
+    rng = np.random.default_rng(0)
+    rows, cols = rng.integers(0, size[1], (32, 64)), rng.integers(0, size[0], (32, 64))
+    rgb = pygame.surfarray.array3d(surface)
+    assert np.array_equal(env._grey(surface)[rows, cols], np.dot(rgb[cols, rows], LUMINANCE))
 
 
 def test_dart_bursts_perturb_the_requested_share_of_steps():

@@ -26,6 +26,7 @@ Tensor/array conventions: positions are metres, x along the road (the route runs
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -156,6 +157,41 @@ class SignalAwareIDMVehicle(IDMVehicle):
         return min(acc, stop)
 
 
+# a gap this wide [m] is far above the rounding of highway-env's own separating-axis arithmetic
+APART_MARGIN = 1e-6
+
+
+def moving_box(vehicle: Vehicle, dt: float) -> tuple[float, ...]:
+    """(x, y, cos, sin, half length, half width, dx, dy) of a vehicle's rectangle and its displacement
+    over ``dt`` at its current velocity, as plain floats."""
+    c, s = math.cos(vehicle.heading), math.sin(vehicle.heading)
+    x, y = float(vehicle.position[0]), float(vehicle.position[1])
+    speed = float(vehicle.speed)
+    return x, y, c, s, vehicle.LENGTH / 2, vehicle.WIDTH / 2, speed * c * dt, speed * s * dt
+
+
+def clearly_apart(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+    """Whether two moving rectangles (:func:`moving_box`) are separated, with ``a`` swept over its
+    displacement relative to ``b``, by more than ``APART_MARGIN`` along one of their four edge normals.
+
+    highway-env's ``are_polygons_intersecting`` tests these same normals (computed from the polygons'
+    corners), so on such a pair it finds neither an intersection nor a coming one, and its
+    ``handle_collisions`` changes nothing: skipping the pair is exact, only cheaper.
+    """
+    ax, ay, ac, as_, al, aw, adx, ady = a
+    bx, by, bc, bs, bl, bw, bdx, bdy = b
+    rel_x, rel_y = adx - bdx, ady - bdy
+    for ux, uy in ((ac, as_), (-as_, ac), (bc, bs), (-bs, bc)):
+        centre_a, centre_b = ax * ux + ay * uy, bx * ux + by * uy
+        radius_a = al * abs(ac * ux + as_ * uy) + aw * abs(-as_ * ux + ac * uy)
+        radius_b = bl * abs(bc * ux + bs * uy) + bw * abs(-bs * ux + bc * uy)
+        shift = rel_x * ux + rel_y * uy
+        low_a, high_a = centre_a - radius_a + min(shift, 0.0), centre_a + radius_a + max(shift, 0.0)
+        if max(centre_b - radius_b - high_a, low_a - centre_b - radius_b) > APART_MARGIN:
+            return True
+    return False
+
+
 class CorridorRoad(Road):
     """A straight multi-lane ``Road`` with traffic lights and fast neighbour/collision handling.
 
@@ -211,14 +247,18 @@ class CorridorRoad(Road):
             ]
 
     def _collide(self, dt: float) -> None:
-        """highway-env's pairwise collision handling, restricted to pairs that are close along x."""
+        """highway-env's pairwise collision handling, restricted to pairs that are close along x and
+        not clearly apart (:func:`clearly_apart`: such a pair gets no collision and no impact from
+        highway-env either)."""
         order = sorted(self.vehicles, key=lambda v: v.position[0])
+        boxes = {id(v): moving_box(v, dt) for v in order}
         reach = 2 * Vehicle.LENGTH
         for i, vehicle in enumerate(order):
             for other in order[i + 1 :]:
                 if other.position[0] - vehicle.position[0] > reach:
                     break
-                vehicle.handle_collisions(other, dt)
+                if not clearly_apart(boxes[id(vehicle)], boxes[id(other)]):
+                    vehicle.handle_collisions(other, dt)
 
     def _arrays(self):
         if self._cache is None:

@@ -477,12 +477,13 @@ class UrbanCorridorEnv(AbstractEnv):
         pixel below the horizon looks up the road point it sees in a top-down drawing of the road ahead."""
         h, w = self.frame_shape
         size = (int(FORWARD_RANGE_M * FORWARD_SCALING), int(FORWARD_SPAN_M * FORWARD_SCALING))
-        ground = self._grey(self._draw(size, FORWARD_SCALING, ego_position=0.0, heads=False))
+        ground = pygame.surfarray.array3d(self._draw(size, FORWARD_SCALING, ego_position=0.0, heads=False))
         ahead, across, seen = forward_view_map(h, w)
         centre = (self.vehicle.position[1] - self._road_centre) * FORWARD_SCALING + size[1] / 2
         rows = np.clip((across * FORWARD_SCALING + centre).astype(int), 0, size[1] - 1)
         cols = np.clip((ahead * FORWARD_SCALING).astype(int), 0, size[0] - 1)
-        view = np.where(seen, ground[rows, cols], SKY)
+        # the grey level of the pixels the camera sees only, as _grey computes it for the whole drawing
+        view = np.where(seen, np.dot(ground[cols, rows], LUMINANCE), SKY)
         if self.config["signals"] == "heads":
             for light in self.road.lights:
                 self._draw_upright_head(view, light)
