@@ -245,6 +245,19 @@ def test_plateau_decay_ends_below_its_minimum_rate_and_resumes():
     assert resumed.finished and resumed.get_lr() == [0.0]
 
 
+def test_plateau_decay_resumes_through_lerobots_checkpoint_files(tmp_path):
+    from lerobot.optim.schedulers import load_scheduler_state, save_scheduler_state
+
+    _, scheduler = _plateau(patience=2)
+    for loss in (1.0, 0.5, 0.5):
+        scheduler.observe(loss)
+    save_scheduler_state(scheduler, tmp_path)
+    resumed = load_scheduler_state(_plateau(patience=2)[1], tmp_path)
+    assert (resumed.smoothed, resumed.best, resumed.bad_steps) == (0.5, 0.5, 1)
+    resumed.observe(0.5)
+    assert resumed.decays == 1
+
+
 def test_a_plugin_policy_reports_its_loss_to_the_plateau_schedule(state_dataset):
     from lerobot_primenet.common.schedulers import PlateauDecaySchedulerConfig
 

@@ -103,7 +103,9 @@ class PlateauDecay(LRScheduler):
     def __init__(self, optimizer, factor, patience, min_lr, smoothing_steps, threshold):
         self.factor, self.patience, self.min_lr = float(factor), int(patience), float(min_lr)
         self.alpha, self.threshold = 1.0 / int(smoothing_steps), float(threshold)
-        self.smoothed, self.best, self.bad_steps, self.scale, self.decays = None, math.inf, 0, 1.0, 0
+        # floats from the start (nan: no loss seen yet): LeRobot's checkpoint loader wants the saved state's
+        # types to match a fresh scheduler's
+        self.smoothed, self.best, self.bad_steps, self.scale, self.decays = math.nan, math.inf, 0, 1.0, 0
         self._monitor = None
         super().__init__(optimizer)
 
@@ -126,7 +128,7 @@ class PlateauDecay(LRScheduler):
     def observe(self, loss: float) -> None:
         """Account one training step's loss: decay after ``patience`` steps without improvement."""
         self.smoothed = (
-            loss if self.smoothed is None else (1 - self.alpha) * self.smoothed + self.alpha * loss
+            loss if math.isnan(self.smoothed) else (1 - self.alpha) * self.smoothed + self.alpha * loss
         )
         if self.smoothed < self.best * (1 - self.threshold):
             self.best, self.bad_steps = self.smoothed, 0
