@@ -113,6 +113,11 @@ class _FrameObservation(ObservationType):
         return obs
 
 
+def grey_levels(rgb: np.ndarray) -> np.ndarray:
+    """Grey levels (float) of an (..., 3) array of RGB pixels."""
+    return np.dot(rgb, LUMINANCE)
+
+
 @functools.cache
 def forward_view_map(height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For each pixel of a (height, width) forward view: the distance ahead and across [m] of the road
@@ -470,7 +475,7 @@ class UrbanCorridorEnv(AbstractEnv):
         return LANE_WIDTH * (self.config["lanes"] - 1) / 2
 
     def _grey(self, surface: WorldSurface) -> np.ndarray:
-        return np.dot(pygame.surfarray.array3d(surface).transpose(1, 0, 2), LUMINANCE)
+        return grey_levels(pygame.surfarray.array3d(surface).transpose(1, 0, 2))
 
     def _forward_view(self) -> np.ndarray:
         """The scene from a camera at the ego looking down the road (grey levels, float (H, W)): each
@@ -482,8 +487,7 @@ class UrbanCorridorEnv(AbstractEnv):
         centre = (self.vehicle.position[1] - self._road_centre) * FORWARD_SCALING + size[1] / 2
         rows = np.clip((across * FORWARD_SCALING + centre).astype(int), 0, size[1] - 1)
         cols = np.clip((ahead * FORWARD_SCALING).astype(int), 0, size[0] - 1)
-        # the grey level of the pixels the camera sees only, as _grey computes it for the whole drawing
-        view = np.where(seen, np.dot(ground[cols, rows], LUMINANCE), SKY)
+        view = np.where(seen, grey_levels(ground[cols, rows]), SKY)  # only the pixels the camera sees
         if self.config["signals"] == "heads":
             for light in self.road.lights:
                 self._draw_upright_head(view, light)

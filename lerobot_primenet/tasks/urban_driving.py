@@ -156,7 +156,7 @@ class UrbanDrivingTask(Task):
 
     def setting(self, env_cfg: UrbanDrivingEnv, suites: list[str]) -> tuple[str, str]:
         view = "top-down frames" if env_cfg.view == "top" else f"{env_cfg.view}-view frames"
-        return ", ".join(suites), view
+        return super().setting(env_cfg, suites)[0], view
 
 
 register_task(UrbanDrivingTask())
