@@ -192,6 +192,24 @@ def test_a_non_finite_observation_is_refused_by_name(state_dataset):
         policy.select_action({"observation.state": torch.zeros(2, 11)})
 
 
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf")])
+def test_the_finite_check_finds_one_bad_value_and_passes_large_finite_ones(bad):
+    from lerobot_primenet.common.processor_history import NonFiniteInputError, check_finite
+
+    images = torch.rand(4, 7, 1, 8, 16)
+    check_finite({"observation.image": images}, ["observation.image"])
+    huge = torch.full((3, 5), 3e38)  # finite, but its sum overflows float32
+    check_finite({"observation.state": huge}, ["observation.state"])
+    images[2, 6, 0, 7, 15] = bad
+    with pytest.raises(
+        NonFiniteInputError, match=r"`observation.image` holds 1 non-finite .* \[2, 6, 0, 7, 15\]"
+    ):
+        check_finite({"observation.image": images}, ["observation.image"])
+    huge[1, 1] = bad
+    with pytest.raises(NonFiniteInputError, match="`observation.state` holds 1 non-finite"):
+        check_finite({"observation.state": huge}, ["observation.state"])
+
+
 def test_recording_and_the_fast_path_refuse_non_finite_frames(tmp_path):
     from conftest import make_dataset
     from lerobot.datasets import LeRobotDataset

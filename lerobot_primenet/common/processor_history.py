@@ -68,6 +68,10 @@ def check_finite(observation: dict[str, Any], keys) -> None:
     """Raise :class:`NonFiniteInputError` naming the first feature with a NaN or inf, and where."""
     for key in keys:
         value = observation[key]
+        # A float sum is finite only if every term is, and one reduction costs a fraction of an elementwise
+        # test on an image batch; a sum that overflows on finite values falls through to the exact test.
+        if not value.is_floating_point() or bool(torch.isfinite(value.sum())):
+            continue
         finite = torch.isfinite(value)
         if not bool(finite.all()):
             bad = (~finite).nonzero()[0].tolist()
