@@ -20,6 +20,7 @@ from .mujoco_pomdp import (
     fps_of,
     make_mujoco_pomdp_env,
 )
+from .vector_envs import FrozenFinishedEpisodes
 
 
 @cache
@@ -43,7 +44,7 @@ def task_layout(
 
 @EnvConfig.register_subclass("mujoco_pomdp")
 @dataclass
-class MujocoPOMDPEnv(EnvConfig):
+class MujocoPOMDPEnv(FrozenFinishedEpisodes, EnvConfig):
     """A gymnasium MuJoCo task with partial observability (see :mod:`lerobot_primenet.envs.mujoco_pomdp`).
 
     Attributes:

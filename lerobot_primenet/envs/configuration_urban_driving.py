@@ -26,11 +26,12 @@ from .urban_driving_spec import (  # noqa: F401  (re-exported: the env type's pu
     TRAFFIC_LEVELS,
     VIEW_CHOICES,
 )
+from .vector_envs import FrozenFinishedEpisodes
 
 
 @EnvConfig.register_subclass("urban_driving")
 @dataclass
-class UrbanDrivingEnv(EnvConfig):
+class UrbanDrivingEnv(FrozenFinishedEpisodes, EnvConfig):
     """Image-based urban driving, the CARLA NoCrash stand-in (see :mod:`lerobot_primenet.envs.urban_driving`).
 
     Attributes:
