@@ -45,3 +45,16 @@ def test_a_finished_sub_env_replays_its_end_with_no_reward_until_the_next_rollou
     np.testing.assert_array_equal(obs["agent_pos"][0], fresh.reset(seed=[3])[0]["agent_pos"][0])
     vec.close()
     fresh.close()
+
+
+@pytest.mark.parametrize("env_type", sorted(TASKS))
+def test_async_workers_build_the_plugin_env_types(env_type):
+    """lerobot-train evaluates in an AsyncVectorEnv: its fresh worker processes find the plugin's gym ids."""
+    env_cfg = EnvConfig.get_choice_class(env_type)()
+    vec = env_cfg.create_envs(n_envs=2, use_async_envs=True)[env_type][0]
+    try:
+        vec.reset(seed=[0, 1], options={NEW_ROLLOUT_OPTION: True})
+        _, reward, _, _, _ = vec.step(vec.action_space.sample())
+        assert reward.shape == (2,)
+    finally:
+        vec.close()

@@ -17,6 +17,12 @@ import gymnasium as gym
 from lerobot.envs.utils import freeze_after_episode_end
 
 
+def make_one_env(env_cfg) -> gym.Env:
+    """One env of ``env_cfg``. A module-level function, so an async vector env's worker that unpickles it
+    imports this package, which registers the plugin's gymnasium ids there too."""
+    return gym.make(env_cfg.gym_id, disable_env_checker=env_cfg.disable_env_checker, **env_cfg.gym_kwargs)
+
+
 class FrozenFinishedEpisodes:
     """Mixin for an ``EnvConfig``: its ``create_envs`` (used by ``lerobot-eval`` and the sweep's
     evaluation) freezes each sub-env once its episode ends, until the rollout's next seeded reset."""
@@ -26,9 +32,7 @@ class FrozenFinishedEpisodes:
     ) -> dict[str, dict[int, gym.vector.VectorEnv]]:
         if n_envs < 1:
             raise ValueError(f"`n_envs` must be at least 1, got {n_envs}.")
-        make_one = freeze_after_episode_end(
-            partial(gym.make, self.gym_id, disable_env_checker=self.disable_env_checker, **self.gym_kwargs)
-        )
+        make_one = freeze_after_episode_end(partial(make_one_env, self))
         if use_async_envs and n_envs > 1:
             vector = gym.vector.AsyncVectorEnv(
                 [make_one] * n_envs, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, context="forkserver"
