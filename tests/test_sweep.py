@@ -209,6 +209,10 @@ def test_driving_table_counts_red_lights_per_route_and_reads_older_results():
     text = render_suite_table(cfg, bench, {"bc": entry, "old": old})
     assert "| bc | 50 ± 0 | 0 | 0 | 50 | 75 | 1.00 | 1 |" in text
     assert "| old | 50 ± 0 | 0 | 0 | 50 | 75 | – | 1 |" in text
+    assert f"({cfg.steps} steps, batch {cfg.batch_size})" in text
+    long = Benchmark(name="driving_long", env="urban_driving", suites=["empty"], frames=100, epochs=3)
+    text = render_suite_table(cfg, long, {"bc": entry})
+    assert f"(3 epochs = {3 * -(-100 // cfg.batch_size)} steps, batch {cfg.batch_size})" in text
 
 
 def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():

@@ -205,11 +205,17 @@ def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str
     frame = pd.DataFrame(rows, columns=columns).rename(columns=header)
     lines = [
         f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} {task.episode_label} "
-        f"per {task.suite_label} ({cfg.steps} steps, batch {cfg.batch_size})",
+        f"per {task.suite_label} ({training_budget(cfg, bench)}, batch {cfg.batch_size})",
         "",
         *markdown_lines(frame),
     ]
     return "\n".join(lines) + "\n"
+
+
+def training_budget(cfg: SweepConfig, bench: Benchmark) -> str:
+    """A benchmark's gradient steps per run, with the epochs they come from where it sets them."""
+    steps = bench.steps(cfg.steps, cfg.batch_size)
+    return f"{steps} steps" if bench.epochs is None else f"{bench.epochs} epochs = {steps} steps"
 
 
 def render_table(cfg: SweepConfig, table: dict) -> str:
@@ -224,9 +230,7 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
     budget = (
         f"{cfg.steps} steps"
         if all(b.epochs is None for b in benches)
-        else "; ".join(
-            f"{b.name} {b.epochs} epochs = {b.steps(cfg.steps, cfg.batch_size)} steps" for b in benches
-        )
+        else "; ".join(f"{b.name} {training_budget(cfg, b)}" for b in benches)
     )
     score = (
         f"score = mean of the last {cfg.score_last} of {cfg.eval_points} evaluations during training"
