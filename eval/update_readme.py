@@ -18,7 +18,8 @@ Two kinds of output:
   (a results.json written by ``python -m lerobot_primenet.bench.sweep``, i.e. with ``config.methods``)
   and the index docs/results/README.md. A sweep page is its hand-written description
   (docs/results/<sweep>.intro.md: a ``# title`` line and one paragraph), the settings it ran with, its
-  table.md, its plots, its verdict.md and links to the diagnostics of its runs.
+  table.md, its plots, its verdict.md, its reproduction.md (the paper's tables beside it, where it has one)
+  and links to the diagnostics of its runs.
 
 ``python eval/update_readme.py`` rewrites everything; ``--check=true`` exits 1 when any page is out of date (the
 tests run it).
@@ -331,6 +332,8 @@ def sweep_page(sweep: str, results: Path, docs: Path) -> str:
         lines += [f"![{sweep} {plot.stem}]({rel}/{plot.name})", ""]
     if (folder / "verdict.md").exists():
         lines += ["## Verdict", "", (folder / "verdict.md").read_text().rstrip(), ""]
+    if (folder / "reproduction.md").exists():
+        lines += ["## Beside the paper", "", (folder / "reproduction.md").read_text().rstrip(), ""]
     lines += related(sweep, data, results)
     lines += [
         "",

@@ -166,3 +166,61 @@ def test_stock_rows_say_their_framing_and_when_they_are_under_trained():
     config["benchmarks"][0].update(epochs=7000)  # 7000 epochs x 16 batches = 112000 steps
     assert "under-trained" not in stock_notes(config)[0]
     assert stock_notes({**config, "methods": config["methods"][:1]}) == []
+
+
+def _nocrash_row(success: list[float], timeout: list[float]) -> dict:
+    row = {"seeds": len(success)}
+    for level in ("empty", "regular", "dense"):
+        for key, values in (("pc_success", success), ("pc_timeout", timeout)):
+            row[f"{level}/{key}"] = {
+                "mean": float(np.mean(values)),
+                "std": seed_std(values),
+                "values": values,
+            }
+    return row
+
+
+def test_the_papers_nocrash_rows_add_up_to_every_route():
+    from lerobot_primenet.bench.paper_nocrash import NOCRASH
+
+    for level, rows in NOCRASH.items():
+        assert len(rows) == 8, level
+        for method, cells in rows.items():  # success + collision + timeout: all routes, up to rounding
+            total = cells["pc_success"][0] + cells["pc_collision"][0] + cells["pc_timeout"][0]
+            assert abs(total - 100) < 1.5, (level, method, total)
+    assert NOCRASH["dense"]["vanilla_bc"]["pc_timeout"] == (36.1, 14.5)  # the paper's table 2 too
+    assert NOCRASH["dense"]["primenet"]["pc_success"] == (49.3, 3.6)
+
+
+def test_a_paper_recipe_driving_sweep_is_read_beside_the_nocrash_tables(tmp_path):
+    from lerobot_primenet.bench import paper_nocrash
+
+    results = {
+        "drive": {
+            "primenet": _nocrash_row([50.0, 54.0, 52.0], [10.0, 12.0, 11.0]),
+            "vanilla_bc": _nocrash_row([30.0, 34.0, 32.0], [36.0, 30.0, 33.0]),
+        }
+    }
+    sweep = _sweep(results)
+    bench = {"name": "drive", "env": "urban_driving", "epochs": None, "frames": 100, "suites": []}
+    sweep["config"].update(
+        benchmarks=[{**bench, "policy_overrides": {"loss": "mse"}}], steps=20000, batch_size=160
+    )
+    assert paper_nocrash.render("x", sweep) is None  # another recipe: not set beside the paper
+    sweep["config"]["benchmarks"] = [
+        {**bench, "policy_overrides": {"loss": "l1", "lr_schedule": "plateau_decay"}}
+    ]
+    text = paper_nocrash.render("paper_driving", sweep)
+    assert "capped at 20000 steps at batch 160" in text
+    dense = next(line for line in text.splitlines() if line.startswith("| dense |"))
+    assert dense.startswith("| dense | 33.0 ± 3.0 (36.1) | -22.0 [")
+    assert "**fewer** | -24.1 | +20.0 [" in dense and dense.endswith("**ahead** | +15.2 |")
+    assert "| primenet | 52.0 ± 2.0 (49.3 ± 3.6) | 11.0 ± 1.0 (12.0 ± 1.9) | – (39.4 ± 5.0) |" in text
+    results["drive"]["primenet"] = _nocrash_row([32.0, 30.0, 34.0], [30.0, 36.0, 33.0])
+    dense = next(
+        line for line in paper_nocrash.render("x", sweep).splitlines() if line.startswith("| dense |")
+    )
+    assert "+0.0 [" in dense and "inside" in dense and "**" not in dense
+    (tmp_path / "results.json").write_text(json.dumps(sweep))
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
+    assert (tmp_path / "reproduction.md").read_text() == paper_nocrash.render(tmp_path.name, sweep)

@@ -11,7 +11,8 @@ with its 95% bootstrap interval over seeds (:mod:`lerobot_primenet.bench.stats`)
 only where that interval excludes 0. The verdict is a pure function of ``results.json`` (it cites that
 file's command, commit and date, not its own), so prose about wins and losses reads off a generated file,
 and ``--check`` fails when a verdict is stale. A sweep of the paper's table-2 columns at its budget also
-gets ``reproduction.md`` (:mod:`lerobot_primenet.bench.paper`).
+gets ``reproduction.md`` (:mod:`lerobot_primenet.bench.paper`), and so does a driving sweep trained with the
+paper's CARLA recipe (:mod:`lerobot_primenet.bench.paper_nocrash`).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import draccus
 import pandas as pd
 
 from ..common.tables import markdown_lines
-from . import paper
+from . import paper, paper_nocrash
 from .stats import CONFIDENCE, difference_ci, verdict
 
 RESULTS = Path("eval") / "results"
@@ -215,13 +216,18 @@ def main(argv: list[str] | None = None) -> int:
         path = folder / "results.json"
         if not path.exists():
             raise FileNotFoundError(f"{path} does not exist: tabulate the sweep first (--table_only=true).")
-        text = render(folder.name, json.loads(path.read_text()))
+        sweep = json.loads(path.read_text())
+        text = render(folder.name, sweep)
         if text is None:
             raise ValueError(f"{path} has no PrimeNet row (`{REFERENCE}` or `{REFERENCE} (<folder>)`).")
         pages = {folder / "verdict.md": text}
-        beside_paper = paper.render(folder.name, json.loads(path.read_text()))
-        if beside_paper is not None:
-            pages[folder / "reproduction.md"] = beside_paper
+        beside_paper = [
+            page
+            for page in (paper.render(folder.name, sweep), paper_nocrash.render(folder.name, sweep))
+            if page
+        ]
+        if beside_paper:
+            pages[folder / "reproduction.md"] = "\n".join(beside_paper)
         for target, page in pages.items():
             if args.check:
                 if not target.exists() or target.read_text() != page:
