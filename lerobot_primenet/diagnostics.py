@@ -18,7 +18,8 @@ Three measurements (PrimeNet paper, appendix F; FCA; PALR):
 * **previous-action probe** -- ridge regression from the policy's history embedding to a_{t-1}, R^2 on
   held-out samples (what FCA and PALR try to remove), beside the R^2 of a_{t-1} from a_t alone. The
   embedding is the output of ``policy.history_embedding_module()`` for the plugin's policies, or of
-  ``--embedding_module=<name>`` (any submodule) for others.
+  ``--embedding_module=<name>`` (any submodule) for others. With ``--speed_key`` (driving) also the R^2 of
+  the ego speed from the same embedding: how much of the motion cue the copycat reads the history carries.
 """
 
 from __future__ import annotations
@@ -34,6 +35,10 @@ from lerobot.datasets import LeRobotDataset
 from torch import Tensor
 
 from .fast_data import InMemoryWindows
+
+# Bumped whenever run_diagnostics reports a new measurement, so saved reports made before it are redone
+# where their checkpoint is still at hand (2: the speed probe).
+DIAGNOSTICS_VERSION = 2
 
 
 def observation_keys(policy) -> list[str]:
@@ -161,10 +166,12 @@ def run_diagnostics(
         "dox_action_change": float(((real - stationary).abs() / action_std).mean()),
         "dox_action_change_per_dim": ((real - stationary).abs() / action_std).mean(0).tolist(),
     }
-    if accel_index is not None and speed_key is not None:
+    speed = None
+    if speed_key is not None:
         speed = windows[speed_key]
         speed = speed[:, -1] if speed_key.startswith("observation.") else speed  # current frame of a window
-        speed = speed.reshape(len(speed), -1)[:, 0]
+        speed = speed.reshape(len(speed), -1)[:, 0].float()
+    if accel_index is not None and speed is not None:
         moving = (speed > 0) & (real[:, accel_index] > 0)
         flips = moving & (stationary[:, accel_index] <= 0)
         report["dox_flip_to_brake_fraction"] = float(flips.sum() / moving.sum().clamp(min=1))
@@ -180,6 +187,8 @@ def run_diagnostics(
         report["probe_r2_prev_action_from_embedding_and_current_action"] = ridge_r2(
             torch.cat([embedding, current], dim=1), previous, seed
         )
+        if speed is not None:
+            report["probe_r2_speed_from_embedding"] = ridge_r2(embedding, speed[:, None], seed)
     zeta_effect = do_zeta_effect(policy, preprocessor, windows, seed)
     if zeta_effect is not None:
         report["dozeta_effect"] = zeta_effect

@@ -57,6 +57,21 @@ def test_probe_reads_previous_action_information_from_the_embedding(state_datase
     assert -1.0 < report["probe_r2_prev_action_from_current_action"] <= 1.0
 
 
+def test_speed_probe_reads_the_speed_from_the_history_embedding(state_dataset):
+    policy, pre, post = build_policy(state_dataset, "bc")
+    assert "probe_r2_speed_from_embedding" not in run_diagnostics(
+        policy, pre, post, state_dataset, samples=80
+    )
+    # the first state dimension of the current frame stands in for the ego speed
+    probe = {"samples": 80, "speed_key": "observation.state"}
+    assert run_diagnostics(policy, pre, post, state_dataset, **probe)["probe_r2_speed_from_embedding"] > 0.5
+    last = policy.network.trunk[-1][0]  # the last hidden layer's Linear
+    with torch.no_grad():  # a constant embedding carries nothing about the speed
+        last.weight.zero_()
+        last.bias.zero_()
+    assert run_diagnostics(policy, pre, post, state_dataset, **probe)["probe_r2_speed_from_embedding"] < 0.1
+
+
 @pytest.mark.parametrize("fusion", ["output", "late"])
 def test_do_zeta_reports_how_much_the_main_module_follows_its_prime(state_dataset, fusion):
     policy, pre, post = build_policy(state_dataset, "primenet", fusion=fusion)

@@ -147,3 +147,4 @@ def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_ev
     out = capsys.readouterr().out
     report = json.loads(out[out.index("{") :])
     assert 0.0 <= report["dox_flip_to_brake_fraction"] <= 1.0 and report["samples"] == 16
+    assert report["probe_r2_speed_from_embedding"] <= 1.0

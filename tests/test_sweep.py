@@ -113,6 +113,11 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     copycat_diagnostics.main()
     report = json.loads((out / "diagnostics/hopper_po/primenet_middle/seed0.json").read_text())
     assert report["samples"] == 24
+    # a report made before the diagnostics' last new measurement is redone where its checkpoint is here
+    saved = out / "diagnostics/hopper_po/primenet_middle/seed0.json"
+    saved.write_text(json.dumps({**report, "diagnostics_version": 1, "dozeta_effect": -1.0}))
+    copycat_diagnostics.main([f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"])
+    assert json.loads(saved.read_text()) == report
     # a run still training (no metrics.json yet) is left out: its last checkpoint is not its final one
     dagger_metrics = out / "runs/hopper_po/dagger/seed0/metrics.json"
     dagger_metrics.rename(tmp_path / "dagger_metrics.json")
@@ -128,6 +133,12 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     assert all(0 < v < 10 for runs in spread.values() for r in runs.values() for v in r["spread_per_dim"])
     # without the checkpoint (they are not committed) it refuses, rather than drop the row from the table
     shutil.rmtree(out / "runs/hopper_po/bc/seed0/train")
+    # ... and kept as it is where the checkpoint is gone
+    saved = out / "diagnostics/hopper_po/bc/seed0.json"
+    old_report = {**json.loads(saved.read_text()), "diagnostics_version": 1}
+    saved.write_text(json.dumps(old_report))
+    copycat_diagnostics.main([f"--config={path}", "--samples=24", f"--results={tmp_path / 'diag'}"])
+    assert json.loads(saved.read_text()) == old_report
     table_before = (tmp_path / "diag/table.md").read_text()
     with pytest.raises(SystemExit, match="made on 24 windows"):
         copycat_diagnostics.main([f"--config={path}", "--samples=32", f"--results={tmp_path / 'diag'}"])

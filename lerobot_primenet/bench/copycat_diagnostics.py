@@ -36,6 +36,7 @@ COLUMNS = {
     "dox_flip_to_brake_fraction": "do(x) flip to brake %",
     "dozeta_effect": "do(zeta) effect",
     "probe_r2_prev_action_from_embedding": "probe R² a(t-1) from embedding",
+    "probe_r2_speed_from_embedding": "probe R² speed from embedding",
 }
 PERCENT = {"dox_flip_to_brake_fraction"}
 
@@ -61,18 +62,22 @@ def demonstrations(repo_id: str, root: str):
 
 
 def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: Path) -> dict | None:
-    from ..diagnostics import load_checkpoint, run_diagnostics
+    from ..diagnostics import DIAGNOSTICS_VERSION, load_checkpoint, run_diagnostics
 
     run = run_dir(cfg, bench.name, method.name, seed)
     if not (run / "metrics.json").exists():  # not run, or still training
         return None
     report_path = out / bench.name / method.name / f"seed{seed}.json"
     cached = json.loads(report_path.read_text()) if report_path.exists() else None
-    # A report made on another number of windows is redone, so that the table's header is true.
-    if cached is not None and cached.get("samples") == samples:
+    # A report made on another number of windows is redone, so that the table's header is true; one made
+    # before the diagnostics' last new measurement is redone where the checkpoint is here, else kept.
+    same_windows = cached is not None and cached.get("samples") == samples
+    if same_windows and cached.get("diagnostics_version", 1) >= DIAGNOSTICS_VERSION:
         return cached
     checkpoint = checkpoint_of(run)
     if checkpoint is None:
+        if same_windows:
+            return cached
         if cached is not None:  # checkpoints are not committed: dropping the row would lose a result
             raise SystemExit(
                 f"{report_path} was made on {cached.get('samples')} windows and its run's checkpoint is "
@@ -87,7 +92,8 @@ def diagnose_run(cfg: SweepConfig, bench, method, seed: int, samples: int, out: 
     options = bench.env_task.diagnostics_options
     report = run_diagnostics(policy, preprocessor, postprocessor, dataset, samples, seed, **options)
     report_path.parent.mkdir(parents=True, exist_ok=True)
-    report_path.write_text(json.dumps({"checkpoint": str(checkpoint), **report}, indent=2))
+    report = {"checkpoint": str(checkpoint), "diagnostics_version": DIAGNOSTICS_VERSION, **report}
+    report_path.write_text(json.dumps(report, indent=2))
     return report
 
 
