@@ -107,5 +107,12 @@ def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path, monkeyp
     assert [row["step"] for row in converged["validation_curve"]] == [2, 4, 6]
     assert converged["best_step"] == 2 and converged["step"] == 6
     assert json.loads((runs / "converged/seed0/trained.json").read_text())["steps"] == 6
+    # the report keeps the curve and plots it, with the step whose checkpoint was kept
+    results = json.loads((tmp_path / "bench/results.json").read_text())["results"]["hopper_nv"]
+    assert results["converged"]["validation_curves"]["0"] == {
+        "best_step": 2,
+        "curve": converged["validation_curve"],
+    }
+    assert "validation_curves" not in results["bc"] and (tmp_path / "bench/validation_loss.png").exists()
     validation = tmp_path / "bench/datasets/hopper_nv__validation"
     assert json.loads((validation / "meta/info.json").read_text())["total_frames"] == 30

@@ -1,6 +1,7 @@
 """A sweep's report: mean ± std over seeds (ddof=1) per benchmark and method from the runs' metrics,
-written as ``results.json`` and ``table.md`` (with the benchmark's headroom), ``returns.png`` and
-``curves.png``."""
+written as ``results.json`` and ``table.md`` (with the benchmark's headroom), ``returns.png``,
+``curves.png`` (evaluations during training) and ``validation_loss.png`` (the held-out loss of the runs
+trained to convergence, with the step each one stopped at)."""
 
 from __future__ import annotations
 
@@ -58,6 +59,12 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 entry["normalized_std"] = None if std is None else std / reference
             if any("curve" in m for m in metrics):
                 entry["curves"] = {str(m.get("seed")): m["curve"] for m in metrics if "curve" in m}
+            if any("validation_curve" in m for m in metrics):
+                entry["validation_curves"] = {
+                    str(m.get("seed")): {"best_step": m["best_step"], "curve": m["validation_curve"]}
+                    for m in metrics
+                    if "validation_curve" in m
+                }
             table.setdefault(bench.name, {})[method.name] = entry
     for bench_name, rows in reference_rows(cfg).items():
         if bench_name in table:  # beside this sweep's own runs only; "Not run yet" stays true
@@ -76,6 +83,8 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     )
     if any("curves" in e for rows in table.values() for e in rows.values()):
         plot_curves(table, out / "curves.png")
+    if any("validation_curves" in e for rows in table.values() for e in rows.values()):
+        plot_validation_curves(table, out / "validation_loss.png")
     return table
 
 
@@ -390,6 +399,37 @@ def plot_curves(table: dict, path: Path) -> None:
         ax.set_title(bench)
         ax.set_xlabel("gradient steps")
         ax.set_ylabel("return")
+    axes[0][-1].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_validation_curves(table: dict, path: Path) -> None:
+    """Early stopping's record: per benchmark, each converged row's held-out loss at every validation of
+    each seed (line), and the best step of each seed, where its checkpoint was kept (a marker)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    benches = {b: rows for b, rows in table.items() if any("validation_curves" in e for e in rows.values())}
+    fig, axes = plt.subplots(1, len(benches), figsize=(5 * len(benches), 3.8), squeeze=False)
+    for ax, (bench, rows) in zip(axes[0], benches.items(), strict=True):
+        converged = [(n, e) for n, e in rows.items() if "validation_curves" in e]
+        for index, (name, entry) in enumerate(converged):
+            color = f"C{index % 10}"
+            for k, run in enumerate(entry["validation_curves"].values()):
+                steps = [p["step"] for p in run["curve"]]
+                losses = [p["val_loss"] for p in run["curve"]]
+                ax.plot(steps, losses, color=color, alpha=0.7, label=name if k == 0 else None)
+                best = steps.index(run["best_step"]) if run["best_step"] in steps else None
+                if best is not None:
+                    ax.scatter([steps[best]], [losses[best]], color=color, marker="v", zorder=3)
+        ax.set_title(bench)
+        ax.set_xlabel("gradient steps")
+        ax.set_ylabel("held-out loss (best step marked)")
+        ax.set_yscale("log")
     axes[0][-1].legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
