@@ -168,7 +168,7 @@ def render(folder_name: str, sweep: dict) -> str | None:
         ]
         for level in LEVELS:
             lines += [
-                f"### {level} traffic (NoCrash-{level.capitalize()})",
+                f"#### {level} traffic (NoCrash-{level.capitalize()})",
                 "",
                 *level_table(rows, level),
                 "",
