@@ -396,13 +396,8 @@ def plot_curves(table: dict, path: Path) -> None:
         expert = next((e["expert_return"] for e in rows.values() if "expert_return" in e), None)
         if expert:
             ax.axhline(expert, color="black", linestyle="--", linewidth=1, label="demonstrator")
-        ax.set_title(bench)
-        ax.set_xlabel("gradient steps")
-        ax.set_ylabel("return")
-    axes[0][-1].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+        _label(ax, bench, "return")
+    _save_curves(fig, axes, path)
 
 
 def plot_validation_curves(table: dict, path: Path) -> None:
@@ -426,10 +421,21 @@ def plot_validation_curves(table: dict, path: Path) -> None:
                 best = steps.index(run["best_step"]) if run["best_step"] in steps else None
                 if best is not None:
                     ax.scatter([steps[best]], [losses[best]], color=color, marker="v", zorder=3)
-        ax.set_title(bench)
-        ax.set_xlabel("gradient steps")
-        ax.set_ylabel("held-out loss (best step marked)")
+        _label(ax, bench, "held-out loss (best step marked)")
         ax.set_yscale("log")
+    _save_curves(fig, axes, path)
+
+
+def _label(ax, bench: str, ylabel: str) -> None:
+    ax.set_title(bench)
+    ax.set_xlabel("gradient steps")
+    ax.set_ylabel(ylabel)
+
+
+def _save_curves(fig, axes, path: Path) -> None:
+    """One legend (on the last panel), then the figure to ``path``."""
+    import matplotlib.pyplot as plt
+
     axes[0][-1].legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
