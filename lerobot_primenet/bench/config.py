@@ -37,6 +37,12 @@ BUDGETS = ("steps", "equal_compute", "converged")
 VALIDATION_SEED = 1
 
 
+def benchmark_steps(sweep_steps: int, batch_size: int, frames: int, epochs: int | None) -> int:
+    """Gradient steps of a benchmark's runs: ``epochs * ceil(frames / batch_size)``, or the sweep's
+    ``steps`` where the benchmark sets no epochs (also for the benchmark dicts of a saved results.json)."""
+    return sweep_steps if epochs is None else epochs * -(-frames // batch_size)
+
+
 @dataclass
 class Benchmark:
     name: str
@@ -113,7 +119,7 @@ class Benchmark:
 
     def steps(self, sweep_steps: int, batch_size: int) -> int:
         """Gradient steps of every run on this benchmark."""
-        return sweep_steps if self.epochs is None else self.epochs * -(-self.frames // batch_size)
+        return benchmark_steps(sweep_steps, batch_size, self.frames, self.epochs)
 
 
 @dataclass

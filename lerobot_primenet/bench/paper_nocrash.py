@@ -12,6 +12,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..common.tables import markdown_lines, mean_pm_std
+from .config import benchmark_steps
 from .stats import difference_ci, verdict
 
 LEVELS = ("empty", "regular", "dense")  # NoCrash-Empty, -Regular, -Dense
@@ -88,10 +89,9 @@ def paper_benchmarks(sweep: dict) -> list[str]:
 
 
 def _budget(config: dict, bench: dict) -> str:
-    if bench.get("epochs") is None:
-        return f"{config['steps']} steps at batch {config['batch_size']}"
-    steps = bench["epochs"] * -(-bench["frames"] // config["batch_size"])
-    return f"{bench['epochs']} epochs = {steps} steps at batch {config['batch_size']}"
+    steps = benchmark_steps(config["steps"], config["batch_size"], bench["frames"], bench.get("epochs"))
+    epochs = "" if bench.get("epochs") is None else f"{bench['epochs']} epochs = "
+    return f"{epochs}{steps} steps at batch {config['batch_size']}"
 
 
 def _here(entry: dict | None, key: str) -> str:

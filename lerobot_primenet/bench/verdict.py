@@ -27,6 +27,7 @@ import pandas as pd
 
 from ..common.tables import markdown_lines
 from . import paper, paper_nocrash
+from .config import benchmark_steps
 from .stats import CONFIDENCE, difference_ci, verdict
 
 RESULTS = Path("eval") / "results"
@@ -49,7 +50,7 @@ def stock_notes(config: dict) -> list[str]:
     if not stock:
         return []
     steps = [
-        config["steps"] if b.get("epochs") is None else b["epochs"] * -(-b["frames"] // config["batch_size"])
+        benchmark_steps(config["steps"], config["batch_size"], b["frames"], b.get("epochs"))
         for b in config["benchmarks"]
     ]
     notes = []
