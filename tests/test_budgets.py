@@ -65,6 +65,9 @@ def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path, monkeyp
         "batch_size": 16,
         "eval_episodes": 2,
         "eval_batch_size": 2,
+        # periodic evaluation, scored on the last two: the timing run is built without it
+        "eval_points": 2,
+        "score_last": 2,
         "benchmarks": [
             {
                 "name": "hopper_nv",
@@ -99,7 +102,7 @@ def test_a_sweep_trains_to_a_reference_time_and_to_convergence(tmp_path, monkeyp
     timed = json.loads((runs / "timed/seed0/metrics.json").read_text())
     budget = timed["budget"]
     assert budget["reference_train_s"] == [reference["train_s"]] and budget["reference"] == "bc"
-    expected = steps_for_seconds(reference["train_s"], budget["s_per_step"])
+    expected = steps_for_seconds(reference["train_s"], budget["s_per_step"], multiple=2)
     assert json.loads((runs / "timed/seed0/config.json").read_text())["steps"] == expected
     assert json.loads((runs / "timed/seed0/trained.json").read_text())["steps"] == expected
     assert not (runs / "timed/seed0.timing").exists()

@@ -183,7 +183,7 @@ def time_steps(cfg, bench, method, seed, root, overrides, timing: Path) -> float
     from ..fast_train import read_log
 
     shutil.rmtree(timing, ignore_errors=True)
-    untimed = replace(cfg, eval_points=1, checkpoint_every=0)
+    untimed = replace(cfg, eval_points=1, score_last=1, checkpoint_every=0)
     command, _ = fast_train_command(untimed, bench, method, seed, root, overrides, timing, CALIBRATION_STEPS)
     command.append("--save_checkpoint=false")
     subprocess.run(
