@@ -239,13 +239,21 @@ class SweepConfig:
         return cls(**raw)
 
     def benchmark(self, name: str) -> Benchmark:
-        return next(b for b in self.benchmarks if b.name == name)
+        return _named(self.benchmarks, name, "benchmark")
 
     def seeds_of(self, method: Method) -> list[int]:
         return self.seeds if method.seeds is None else method.seeds
 
     def method(self, name: str) -> Method:
-        return next(m for m in self.methods if m.name == name)
+        return _named(self.methods, name, "method")
+
+
+def _named(items: list, name: str, kind: str):
+    """The item of ``items`` called ``name``; an unknown name is refused with the known ones."""
+    for item in items:
+        if item.name == name:
+            return item
+    raise ValueError(f"The sweep has no {kind} {name!r}; it has {sorted(i.name for i in items)}.")
 
 
 def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:

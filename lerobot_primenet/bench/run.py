@@ -177,21 +177,29 @@ def planned_steps(cfg, bench, method, seed, out, root, overrides) -> tuple[int, 
     return steps_for_seconds(budget_s, rate, cfg.eval_points), budget
 
 
-def time_steps(cfg, bench, method, seed, root, overrides, timing: Path) -> float:
-    """Seconds per training step of the method on the benchmark's data, from a short run in ``timing``
-    (deleted afterwards)."""
+def time_steps(
+    cfg, bench, method, seed, root, overrides, timing: Path, steps: int = CALIBRATION_STEPS
+) -> float:
+    """Seconds per training step of the method on the benchmark's data, from a ``steps``-step run in
+    ``timing`` (deleted afterwards)."""
     from ..fast_train import read_log
 
     shutil.rmtree(timing, ignore_errors=True)
     untimed = replace(cfg, eval_points=1, score_last=1, checkpoint_every=0)
-    command, _ = fast_train_command(untimed, bench, method, seed, root, overrides, timing, CALIBRATION_STEPS)
+    command, _ = fast_train_command(untimed, bench, method, seed, root, overrides, timing, steps)
     command.append("--save_checkpoint=false")
-    subprocess.run(
+    done = subprocess.run(
         command,
-        check=True,
         capture_output=True,
+        text=True,
         env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
     )
+    if done.returncode != 0:
+        shutil.rmtree(timing, ignore_errors=True)
+        raise RuntimeError(
+            f"The timing run of {method.name} on {bench.name} failed (exit {done.returncode}):\n"
+            + "\n".join(done.stderr.strip().splitlines()[-15:])
+        )
     rate = seconds_per_step(read_log(timing / "train/train_log.csv"))
     shutil.rmtree(timing)
     return rate
