@@ -14,6 +14,7 @@ that fits is the one a "converged" anchor trains. Writes ``<name>.md`` / ``<name
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,6 +63,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         raise ValueError(f"--steps must be at least 3 (the first step is left out), got {args.steps}.")
     cap = args.cap_steps or method.max_steps(bench.steps(cfg.steps, cfg.batch_size))
     root = prepare_dataset(cfg, bench, method)
+    load = os.getloadavg()[0]  # other processes on the machine slow every size alike
     rows = []
     for size in args.sizes:
         overrides = {**bench.policy_overrides, **method.overrides, **size}
@@ -89,12 +91,21 @@ def main(argv: list[str] | None = None) -> list[dict]:
         "cap_steps": cap,
         "max_hours": args.max_hours,
         "timed_steps": args.steps,
+        "load_average": load,
+        "cpu_count": os.cpu_count(),
         "largest_fitting": rows[fitting[-1]]["size"] if fitting else None,
+    }
+    shared = {
+        k: v
+        for k, v in args.sizes[0].items()
+        if all(size.get(k, v) == v and k in size for size in args.sizes)
     }
     table = pd.DataFrame(
         [
             [
-                json.dumps(row["size"]) if row["size"] else "as configured",
+                json.dumps({k: v for k, v in row["size"].items() if k not in shared})
+                if row["size"]
+                else "as configured",
                 row["parameters"],
                 f"{row['s_per_step']:.3f}",
                 f"{row['hours_at_cap']:.1f}",
@@ -105,15 +116,17 @@ def main(argv: list[str] | None = None) -> list[dict]:
         columns=["size (overrides)", "parameters", "s / step", f"h for {cap} steps", "fits"],
     )
     verdict = (
-        f"Largest size that fits: {json.dumps(meta['largest_fitting']) or 'as configured'}."
+        f"Largest size that fits: {json.dumps(meta['largest_fitting']) if meta['largest_fitting'] else 'as configured'}."
         if fitting
         else "No size fits."
     )
     lines = [
         f"Sizes of `{args.method}` ({method.policy_type}) on `{args.benchmark}`: seconds per step at batch "
         f"{cfg.batch_size} (the sweep's calibration, {args.steps} steps, one thread), and whether a converged "
-        f"run's cap of {cap} steps takes at most {args.max_hours:g} h.",
+        f"run's cap of {cap} steps takes at most {args.max_hours:g} h. Load average at the start "
+        f"{load:.1f} on {os.cpu_count()} cores.",
         "",
+        *([f"Every size: {json.dumps(shared)}.", ""] if shared else []),
         *markdown_lines(table),
         "",
         verdict,

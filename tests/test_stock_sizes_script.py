@@ -70,7 +70,8 @@ def test_each_size_is_timed_and_the_largest_that_fits_is_named(tmp_path):
         assert row["fits"]
     meta = json.loads((tmp_path / "sizes.json").read_text())
     assert meta["cap_steps"] == 1000 and meta["largest_fitting"] == rows[1]["size"]
-    assert "Largest size that fits" in (tmp_path / "sizes.md").read_text()
+    text = (tmp_path / "sizes.md").read_text()
+    assert "Largest size that fits" in text and 'Every size: {"n_heads": 2}.' in text
     assert not list((tmp_path / "bench").glob(".sizes_*"))  # the timing runs are removed
 
 
