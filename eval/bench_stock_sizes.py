@@ -8,7 +8,8 @@ Each size (policy overrides on top of the method's, smallest first; ``{}`` is th
 e.g. LeRobot's preset) is timed by the sweep's own calibration (``fast_train`` on the benchmark's
 recorded demonstrations, one thread, its first step left out), so the seconds per step are those of the
 sweep's runs. A size fits when its converged run's step cap takes at most ``max_hours``: the largest size
-that fits is the one a "converged" anchor trains. Writes ``<name>.md`` / ``<name>.json`` to ``--out``.
+that fits is the one a "converged" anchor trains; where none fits, the smallest (the sizes are listed
+smallest first, so it is the nearest to fitting). Writes ``<name>.md`` / ``<name>.json`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -94,6 +95,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         "load_average": load,
         "cpu_count": os.cpu_count(),
         "largest_fitting": rows[fitting[-1]]["size"] if fitting else None,
+        "chosen": rows[fitting[-1] if fitting else 0]["size"],
     }
     shared = {
         k: v
@@ -115,10 +117,12 @@ def main(argv: list[str] | None = None) -> list[dict]:
         ],
         columns=["size (overrides)", "parameters", "s / step", f"h for {cap} steps", "fits"],
     )
+    chosen = json.dumps(meta["chosen"]) if meta["chosen"] else "as configured"
     verdict = (
-        f"Largest size that fits: {json.dumps(meta['largest_fitting']) if meta['largest_fitting'] else 'as configured'}."
+        f"Largest size that fits, the one the converged anchor trains: {chosen}."
         if fitting
-        else "No size fits."
+        else f"No size fits: the converged anchor trains the smallest, {chosen} "
+        f"({rows[0]['hours_at_cap']:.1f} h at the cap)."
     )
     lines = [
         f"Sizes of `{args.method}` ({method.policy_type}) on `{args.benchmark}`: seconds per step at batch "

@@ -51,6 +51,41 @@ def test_a_budget_other_than_steps_is_refused_where_it_cannot_apply():
         Method(name="m", policy_type="bc", budget="converged", trainer="dagger")
     with pytest.raises(ValueError, match="early_stopping is set but the budget is 'steps'"):
         Method(name="m", policy_type="bc", early_stopping={"patience": 2})
+    with pytest.raises(ValueError, match="calibration_overrides are set but the budget is 'converged'"):
+        Method(name="m", policy_type="bc", budget="converged", calibration_overrides={"x": 1})
+
+
+def test_the_timing_run_gets_the_calibration_overrides_and_the_run_does_not(tmp_path, monkeypatch):
+    from lerobot_primenet.bench import run
+    from lerobot_primenet.bench.config import SweepConfig
+
+    config = {
+        "out": str(tmp_path / "bench"),
+        "seeds": [0],
+        "steps": 30,
+        "batch_size": 16,
+        "eval_episodes": 1,
+        "benchmarks": [{"name": "hopper_nv", "demonstrator": "random"}],
+        "methods": [
+            {
+                "name": "timed",
+                "policy_type": "vqbet",
+                "budget": "equal_compute",
+                "overrides": {"n_vqvae_training_steps": 500},
+                "calibration_overrides": {"n_vqvae_training_steps": 1},
+            }
+        ],
+    }
+    (tmp_path / "sweep.json").write_text(json.dumps(config))
+    cfg = SweepConfig.load(tmp_path / "sweep.json")
+    _fake_run(tmp_path / "bench", "hopper_nv", "primenet", 0, 10.0)
+    seen = []
+    monkeypatch.setattr(run, "time_steps", lambda *args: seen.append(args[5]) or 0.5)
+    method, overrides = cfg.methods[0], {"n_vqvae_training_steps": 500}
+    out = tmp_path / "bench/runs/hopper_nv/timed/seed0"
+    steps, budget = run.planned_steps(cfg, cfg.benchmarks[0], method, 0, out, tmp_path, overrides)
+    assert seen == [{"n_vqvae_training_steps": 1}] and overrides == {"n_vqvae_training_steps": 500}
+    assert steps == 20 and budget["s_per_step"] == 0.5
 
 
 @pytest.mark.slow

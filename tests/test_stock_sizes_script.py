@@ -69,10 +69,24 @@ def test_each_size_is_timed_and_the_largest_that_fits_is_named(tmp_path):
         assert row["s_per_step"] > 0 and row["hours_at_cap"] == pytest.approx(1000 * row["s_per_step"] / 3600)
         assert row["fits"]
     meta = json.loads((tmp_path / "sizes.json").read_text())
-    assert meta["cap_steps"] == 1000 and meta["largest_fitting"] == rows[1]["size"]
+    assert meta["cap_steps"] == 1000 and meta["largest_fitting"] == meta["chosen"] == rows[1]["size"]
     text = (tmp_path / "sizes.md").read_text()
     assert "Largest size that fits" in text and 'Every size: {"n_heads": 2}.' in text
     assert not list((tmp_path / "bench").glob(".sizes_*"))  # the timing runs are removed
+
+
+@pytest.mark.slow
+def test_where_no_size_fits_the_smallest_is_chosen(tmp_path):
+    args = [f"--config={_sweep(tmp_path)}", "--benchmark=hopper_nv", "--method=act_converged", "--steps=3"]
+    rows = stock_sizes_main()(
+        [*args, f"--sizes=[{json.dumps(SMALL)}, {{}}]", "--max_hours=0", f"--out={tmp_path}"]
+    )
+    assert not any(row["fits"] for row in rows)
+    meta = json.loads((tmp_path / "stock_sizes.json").read_text())
+    assert meta["largest_fitting"] is None and meta["chosen"] == SMALL
+    assert (
+        "No size fits: the converged anchor trains the smallest" in (tmp_path / "stock_sizes.md").read_text()
+    )
 
 
 def test_an_unknown_method_is_refused_with_the_sweeps_methods(tmp_path):

@@ -152,6 +152,10 @@ class Method:
     #   "validation_frames" (recorded with another seed; default a tenth of the benchmark's frames).
     budget: str = "steps"
     compute_reference: str = "primenet"
+    # policy flags of the "equal_compute" timing run only, so that it times the steps the budget is spent
+    # on: VQ-BeT's {"n_vqvae_training_steps": 1} times its GPT phase (its VQ-VAE phase fits the actions
+    # alone, far faster per step, so the run takes somewhat less than the budget)
+    calibration_overrides: dict = field(default_factory=dict)
     early_stopping: dict = field(default_factory=dict)
     # {policy setting: why}: where a stock LeRobot policy's `overrides` differ from its LeRobot preset
     # (tests/test_stock_presets.py holds every other override to the preset's value)
@@ -165,6 +169,11 @@ class Method:
             raise ValueError(f"Method {self.name}: unknown budget {self.budget!r}; one of {list(BUDGETS)}.")
         if self.budget != "steps" and self.trainer != "fast_train":
             raise ValueError(f"Method {self.name}: budget {self.budget!r} needs the fast_train trainer.")
+        if self.calibration_overrides and self.budget != "equal_compute":
+            raise ValueError(
+                f"Method {self.name}: calibration_overrides are set but the budget is {self.budget!r} "
+                "(only an equal_compute run is timed)."
+            )
         if self.early_stopping and self.budget != "converged":
             raise ValueError(f"Method {self.name}: early_stopping is set but the budget is {self.budget!r}.")
 

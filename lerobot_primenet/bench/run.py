@@ -165,7 +165,8 @@ def planned_steps(cfg, bench, method, seed, out, root, overrides) -> tuple[int, 
             return earlier["steps"], earlier["budget"]
     folders = [Path(cfg.out), *([Path(cfg.compare_with.results)] if cfg.compare_with else [])]
     budget_s, seconds, folder = reference_train_s(folders, bench.name, method.compute_reference)
-    rate = time_steps(cfg, bench, method, seed, root, overrides, out.with_name(out.name + ".timing"))
+    timed = {**overrides, **method.calibration_overrides}
+    rate = time_steps(cfg, bench, method, seed, root, timed, out.with_name(out.name + ".timing"))
     budget = {
         "reference": method.compute_reference,
         "reference_results": str(folder),
