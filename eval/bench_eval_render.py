@@ -21,7 +21,7 @@ from pathlib import Path
 import draccus
 import pandas as pd
 
-from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.provenance import provenance, write_named_result
 from lerobot_primenet.common.tables import markdown_lines
 
 BIN = Path(sys.executable).parent
@@ -116,13 +116,8 @@ def main(argv: list[str] | None = None) -> None:
     ]
     columns = ["rendering", "wall time (s)", "eval_s (s)", "avg return"]
     lines += markdown_lines(pd.DataFrame(table_rows, columns=columns).astype(str))
-    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
     stem = f"eval_render_{args.task.split('-')[0].lower()}"
-    (out_dir / f"{stem}.md").write_text(table)
-    (out_dir / f"{stem}.json").write_text(json.dumps({**meta, "rows": rows}, indent=2))
-    print(table)
+    write_named_result(Path(args.out), stem, meta, {"rows": rows}, lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import pandas as pd
 
 from lerobot_primenet.bench.config import SweepConfig
 from lerobot_primenet.bench.run import prepare_dataset, time_steps
-from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.provenance import provenance, write_named_result
 from lerobot_primenet.common.tables import markdown_lines
 
 
@@ -135,12 +135,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         "",
         verdict,
     ]
-    text = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"{args.name}.md").write_text(text)
-    (out / f"{args.name}.json").write_text(json.dumps({**meta, "rows": rows}, indent=2))
-    print(text)
+    write_named_result(Path(args.out), args.name, meta, {"rows": rows}, lines)
     return rows
 
 

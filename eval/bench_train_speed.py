@@ -26,7 +26,7 @@ import torch
 from torch.utils.data import default_collate
 
 from lerobot_primenet.bench.config import TASK_PIECES, Benchmark, compose
-from lerobot_primenet.common.provenance import provenance
+from lerobot_primenet.common.provenance import provenance, write_named_result
 from lerobot_primenet.common.tables import markdown_lines
 from lerobot_primenet.policies import METHODS
 
@@ -158,12 +158,7 @@ def main(argv: list[str] | None = None) -> dict:
     lines += markdown_lines(
         pd.DataFrame(rows, columns=["method", "steps/s", f"relative to {base}", "parameters"])
     )
-    table = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"{args.name}.md").write_text(table)
-    (out / f"{args.name}.json").write_text(json.dumps({**meta, "results": results}, indent=2))
-    print(table)
+    write_named_result(Path(args.out), args.name, meta, {"results": results}, lines)
     return results
 
 

@@ -44,3 +44,15 @@ def write_stamped_result(
     lines = [*lines, "", f"`{meta['command']}` at commit {meta['commit']}, {meta['date']}"]
     write_result(out, {**meta, "results": results}, lines)
     return "\n".join(lines)
+
+
+def write_named_result(out: Path, name: str, meta: dict, payload: dict, lines: list[str]) -> str:
+    """Close the table with where it came from (``meta``'s command, commit and date), write it as
+    ``<name>.md`` and ``meta`` plus ``payload`` as ``<name>.json`` into ``out``, print it and return its
+    text."""
+    text = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{name}.md").write_text(text)
+    (out / f"{name}.json").write_text(json.dumps({**meta, **payload}, indent=2))
+    print(text)
+    return text
