@@ -40,7 +40,7 @@ class StockSizesArgs:
     steps: int = 8  # timed steps per size (the first is left out)
     # step cap of a converged run (default: the method's early_stopping max_steps)
     cap_steps: int | None = None
-    max_hours: float = 2.0  # a size fits when cap_steps of it take at most this long
+    max_hours: float = 2.5  # a size fits when cap_steps of it take at most this long (the anchors' rule)
     out: str = "eval/results"  # folder of the results
     name: str = "stock_sizes"  # file stem of the results (<name>.md, <name>.json)
 
