@@ -65,6 +65,9 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     out = tmp_path / "bench"
     assert (out / "table.md").exists() and (out / "returns.png").exists()
     assert "| primenet_middle |" in (out / "table.md").read_text()
+    sizes = json.loads((out / "model_sizes.json").read_text())["hopper_po"]
+    assert set(sizes) == {"bc", "primenet_middle", "dagger"} and sizes["dagger"] == sizes["bc"]
+    assert "| method | hopper_po return | norm. | train s | params |" in (out / "table.md").read_text()
     run = out / "runs/hopper_po/primenet_middle/seed0"
     assert (
         json.loads((run / "train/checkpoints/last/pretrained_model/config.json").read_text())["fusion"]
@@ -247,6 +250,11 @@ def test_table_splits_wide_sweeps_and_flags_entries_with_missing_seeds():
     assert "Not run yet: c." in render_table(cfg, {n: table[n] for n in ["a", "b"]})
     two_methods = SweepConfig(benchmarks=cfg.benchmarks, methods=[Method("bc", "bc"), Method("fca", "fca")])
     assert "Not run yet on a: fca." in render_table(two_methods, table)
+    # a model size, where the sweep has one, gets a column in its benchmark's table only
+    sized = {**table, "c": {"bc": {**entry, "seeds": 3, "parameters": 12345}}}
+    text = render_table(cfg, sized)
+    assert "| method | c return | norm. | train s | params |" in text and "| 12,345 |" in text
+    assert "| method | a return | norm. | train s | b return | norm. | train s |" in text
 
 
 def test_every_shipped_sweep_config_builds_its_policy_configs():

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig, compose, merge
+from lerobot_primenet.bench.model_size import SIZES_FILE
 
 REPO = Path(__file__).resolve().parents[1]
 SWEEPS = sorted((REPO / "configs").glob("*.json"))
@@ -78,6 +79,8 @@ def test_committed_table_regenerates_from_its_run_files(path, tmp_path, monkeypa
         target = out / metrics.relative_to(committed)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(metrics, target)
+    if (committed / SIZES_FILE).exists():  # the model sizes outlive the checkpoints they were read from
+        shutil.copy(committed / SIZES_FILE, out / SIZES_FILE)
     aggregate(SweepConfig.load(path, out), path.relative_to(REPO))
     table = (out / "table.md").read_text().splitlines()
     assert table[:-1] == (committed / "table.md").read_text().splitlines()[:-1]

@@ -15,6 +15,7 @@ import pandas as pd
 from ..common.provenance import provenance
 from ..common.tables import markdown_lines, mean_pm_std
 from .config import Benchmark, SweepConfig, run_dir
+from .model_size import update_model_sizes
 from .stats import seed_std
 
 
@@ -31,6 +32,7 @@ def expert_return(name: str) -> float | None:
 def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
     """Mean ± std over seeds per benchmark and method; writes table.md, results.json, returns.png."""
     table: dict = {}
+    sizes = update_model_sizes(cfg)
     for bench in cfg.benchmarks:
         reference = expert_return(bench.expert_name) if bench.demonstrator == "shipped" else None
         for method in cfg.methods:
@@ -38,8 +40,10 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
             metrics = [json.loads(p.read_text()) for p in runs if p.exists()]
             if not metrics:
                 continue
+            parameters = sizes.get(bench.name, {}).get(method.name)
+            size = {} if parameters is None else {"parameters": parameters}
             if per_suite(bench):
-                table.setdefault(bench.name, {})[method.name] = suite_entry(bench, metrics)
+                table.setdefault(bench.name, {})[method.name] = {**suite_entry(bench, metrics), **size}
                 continue
             returns = np.array([m["avg_return"] for m in metrics])
             std = seed_std(returns)
@@ -52,6 +56,7 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 "return_std": std,
                 "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
                 "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+                **size,
             }
             if reference:
                 entry["expert_return"] = reference
@@ -204,17 +209,18 @@ def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str
             row[(suite, headline)] = mean_pm_std(stat["mean"], stat["std"])
             for key in others:
                 row[(suite, key)] = _suite_cell(e.get(f"{suite}/{key}"), task.suite_metrics[key][1])
-        rows.append({**row, "train s": f"{e['train_s_mean']:.0f}"})
+        rows.append({**row, "train s": f"{e['train_s_mean']:.0f}", "params": _parameters_cell(e)})
     header = {
         (suite, key): f"{suite} {title}" if key == headline else title
         for suite in suites
         for key, (title, _) in task.suite_metrics.items()
     }
-    columns = ["method", *header, "train s"]
+    columns = ["method", *header, "train s", *(["params"] if _has_sizes([results]) else [])]
     frame = pd.DataFrame(rows, columns=columns).rename(columns=header)
     lines = [
         f"{bench.name}: mean ± std (ddof=1) over seeds {cfg.seeds}, {cfg.eval_episodes} {task.episode_label} "
-        f"per {task.suite_label} ({training_budget(cfg, bench)}, batch {cfg.batch_size})",
+        f"per {task.suite_label} ({training_budget(cfg, bench)}, batch {cfg.batch_size}"
+        + (f"; {PARAMS_NOTE})" if _has_sizes([results]) else ")"),
         "",
         *markdown_lines(frame),
     ]
@@ -251,7 +257,8 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
     lines = [
         f"Returns, mean ± std (ddof=1) over seeds {cfg.seeds}{_extra_seeds(cfg)} ({cfg.eval_episodes} eval episodes per "
         f"evaluation, {score}; {budget}, batch {cfg.batch_size}; normalised by the expert's return; "
-        "train s = wall time of the training command per run)",
+        "train s = wall time of the training command per run"
+        + (f"; {PARAMS_NOTE})" if _has_sizes([table[b.name] for b in benches]) else ")"),
     ]
     for start in range(0, len(benches), BENCHMARKS_PER_TABLE):
         lines += ["", *_returns_table(cfg, table, benches[start : start + BENCHMARKS_PER_TABLE])]
@@ -315,7 +322,17 @@ def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
 
 
 BENCHMARKS_PER_TABLE = 2  # wider tables do not read in a README
-RETURN_CELLS = ("return", "norm.", "train s")  # per benchmark
+RETURN_CELLS = ("return", "norm.", "train s")  # per benchmark, and "params" where the sweep has sizes
+PARAMS_NOTE = "params = the number of weights in the method's model (`model_sizes.json`)"
+
+
+def _has_sizes(results: list[dict]) -> bool:
+    """Whether any row of these benchmarks' results states its model size."""
+    return any("parameters" in e for rows in results for e in rows.values())
+
+
+def _parameters_cell(entry: dict) -> str | None:
+    return f"{entry['parameters']:,}" if "parameters" in entry else None
 
 
 def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
@@ -331,8 +348,10 @@ def _returns_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> l
             if "normalized_mean" in e:
                 row[(bench.name, "norm.")] = mean_pm_std(e["normalized_mean"], e["normalized_std"], 2)
             row[(bench.name, "train s")] = f"{e['train_s_mean']:.0f}"
+            row[(bench.name, "params")] = _parameters_cell(e)
         rows.append(row)
-    header = {(b.name, k): f"{b.name} return" if k == "return" else k for b in benches for k in RETURN_CELLS}
+    cells = RETURN_CELLS + (("params",) if _has_sizes([table[b.name] for b in benches]) else ())
+    header = {(b.name, k): f"{b.name} return" if k == "return" else k for b in benches for k in cells}
     return markdown_lines(pd.DataFrame(rows, columns=["method", *header]).rename(columns=header))
 
 
