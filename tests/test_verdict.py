@@ -166,6 +166,21 @@ def test_stock_rows_say_their_framing_and_when_they_are_under_trained():
     config["benchmarks"][0].update(epochs=7000)  # 7000 epochs x 16 batches = 112000 steps
     assert "under-trained" not in stock_notes(config)[0]
     assert stock_notes({**config, "methods": config["methods"][:1]}) == []
+    # a time budget's or a stopping rule's steps come from the runs
+    config["methods"][2]["early_stopping"] = {"max_steps": 100000}
+    config["methods"].append({"name": "act_equal", "policy_type": "act", "budget": "equal_compute"})
+    results = {
+        "b": {
+            "diffusion_converged": {"steps_trained": [40000, 100000]},
+            "act_equal": {"steps_trained": [900]},
+        }
+    }
+    _, converged, equal, _ = stock_notes(config, results)
+    assert "40000-100000 steps (cap 100000; 1 of 2 runs reached it)" in converged
+    assert "under-trained relative to LeRobot's published budget for diffusion (200000 steps)" in converged
+    assert "equal training time" in equal and ", 900 steps: under-trained" in equal
+    results["b"]["act_equal"]["steps_trained"] = [120000]
+    assert "under-trained" not in stock_notes(config, results)[2]
 
 
 def _nocrash_row(success: list[float], timeout: list[float]) -> dict:

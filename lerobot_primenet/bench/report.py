@@ -42,6 +42,8 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 continue
             parameters = sizes.get(bench.name, {}).get(method.name)
             size = {} if parameters is None else {"parameters": parameters}
+            if method.budget != "steps":  # its steps came from a time budget or a stopping rule
+                size["steps_trained"] = [int(m["step"]) for m in metrics]
             if per_suite(bench):
                 table.setdefault(bench.name, {})[method.name] = {**suite_entry(bench, metrics), **size}
                 continue

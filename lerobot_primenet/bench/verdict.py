@@ -43,13 +43,14 @@ FRAMINGS = {
 }
 
 
-def stock_notes(config: dict) -> list[str]:
-    """One line per stock LeRobot row of a sweep: which comparison it is (its budget rule) and whether it
-    trained for fewer steps than LeRobot's published run of that policy."""
+def stock_notes(config: dict, results: dict | None = None) -> list[str]:
+    """One line per stock LeRobot row of a sweep: which comparison it is (its budget rule), the steps it
+    trained where a time budget or a stopping rule set them (from ``results``), and whether that is fewer
+    than LeRobot's published run of that policy."""
     stock = [m for m in config.get("methods", []) if m["policy_type"] in PUBLISHED_STEPS]
     if not stock:
         return []
-    steps = [
+    planned = [
         benchmark_steps(config["steps"], config["batch_size"], b["frames"], b.get("epochs"))
         for b in config["benchmarks"]
     ]
@@ -58,16 +59,27 @@ def stock_notes(config: dict) -> list[str]:
         published = PUBLISHED_STEPS[method["policy_type"]]
         budget = method.get("budget", "steps")
         line = f"{method['name']} ({method['policy_type']}): {FRAMINGS[budget]}"
-        if budget == "steps" and max(steps) < published:
+        steps = planned if budget == "steps" else _steps_trained(results or {}, method["name"])
+        if budget != "steps" and steps:
+            line += f", {min(steps)}" + (f"-{max(steps)}" if max(steps) > min(steps) else "") + " steps"
+            cap = (method.get("early_stopping") or {}).get("max_steps")
+            if budget == "converged" and cap is not None:
+                line += f" (cap {cap}; {sum(s >= cap for s in steps)} of {len(steps)} runs reached it)"
+        if steps and max(steps) < published:
             line += (
-                f", at most {max(steps)} steps: under-trained relative to LeRobot's published budget for "
-                f"{method['policy_type']} ({published} steps)"
+                f"{', at most ' + str(max(steps)) + ' steps' if budget == 'steps' else ''}: under-trained "
+                f"relative to LeRobot's published budget for {method['policy_type']} ({published} steps)"
             )
         notes.append(line + ".")
     return [
         *notes,
         "Where a stock row's settings differ from its LeRobot preset, the sweep config's `deviations` say why.",
     ]
+
+
+def _steps_trained(results: dict, method: str) -> list[int]:
+    """Every run's trained steps of one method over the benchmarks of a sweep's results."""
+    return [s for rows in results.values() for s in rows.get(method, {}).get("steps_trained", [])]
 
 
 def reference_row(rows: dict) -> str | None:
@@ -176,7 +188,7 @@ def render(folder_name: str, sweep: dict) -> str | None:
             row[title] = f"{gap} {word}{seeds}"
         rows.append({**row, tally: f"{counts['ahead']} / {counts['inside']} / {counts['below']}"})
     lines += markdown_lines(pd.DataFrame(rows, columns=["method", *titles, tally]))
-    notes = stock_notes(sweep["config"])
+    notes = stock_notes(sweep["config"], sweep["results"])
     lines += ["", "Stock LeRobot rows:", "", *(f"- {note}" for note in notes)] if notes else []
     lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
     return "\n".join(lines) + "\n"
