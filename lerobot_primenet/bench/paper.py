@@ -79,6 +79,14 @@ def render(folder_name: str, sweep: dict) -> str | None:
         "interval over seeds; **ahead** / **below** only where the interval excludes 0.",
         "",
     ]
+    lines += summary_table(results, benches)
+    lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
+    return "\n".join(lines) + "\n"
+
+
+def summary_table(results: dict, benches: list[str]) -> list[str]:
+    """Per paper column: PrimeNet / vanilla BC here and in the paper, PrimeNet - BC with its 95% interval
+    and the verdict it gives."""
     summary = []
     for bench in benches:
         paper_bc, paper_pn = TABLE2["vanilla_bc"][COLUMNS[bench]][0], TABLE2["primenet"][COLUMNS[bench]][0]
@@ -100,6 +108,4 @@ def render(folder_name: str, sweep: dict) -> str | None:
                 "verdict": f"{word} ({pn['seeds']} vs {bc['seeds']} seeds)",
             }
         )
-    lines += markdown_lines(pd.DataFrame(summary, columns=SUMMARY_COLUMNS))
-    lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
-    return "\n".join(lines) + "\n"
+    return markdown_lines(pd.DataFrame(summary, columns=SUMMARY_COLUMNS))
