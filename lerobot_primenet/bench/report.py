@@ -41,11 +41,11 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
             if not metrics:
                 continue
             parameters = sizes.get(bench.name, {}).get(method.name)
-            size = {} if parameters is None else {"parameters": parameters}
+            extra = {} if parameters is None else {"parameters": parameters}
             if method.budget != "steps":  # its steps came from a time budget or a stopping rule
-                size["steps_trained"] = [int(m["step"]) for m in metrics]
+                extra["steps_trained"] = [int(m["step"]) for m in metrics]
             if per_suite(bench):
-                table.setdefault(bench.name, {})[method.name] = {**suite_entry(bench, metrics), **size}
+                table.setdefault(bench.name, {})[method.name] = {**suite_entry(bench, metrics), **extra}
                 continue
             returns = np.array([m["avg_return"] for m in metrics])
             std = seed_std(returns)
@@ -58,7 +58,7 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 "return_std": std,
                 "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
                 "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
-                **size,
+                **extra,
             }
             if reference:
                 entry["expert_return"] = reference

@@ -66,9 +66,11 @@ def stock_notes(config: dict, results: dict | None = None) -> list[str]:
             if budget == "converged" and cap is not None:
                 line += f" (cap {cap}; {sum(s >= cap for s in steps)} of {len(steps)} runs reached it)"
         if steps and max(steps) < published:
+            if budget == "steps":
+                line += f", at most {max(steps)} steps"
             line += (
-                f"{', at most ' + str(max(steps)) + ' steps' if budget == 'steps' else ''}: under-trained "
-                f"relative to LeRobot's published budget for {method['policy_type']} ({published} steps)"
+                f": under-trained relative to LeRobot's published budget for {method['policy_type']} "
+                f"({published} steps)"
             )
         notes.append(line + ".")
     return [
