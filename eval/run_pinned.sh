@@ -22,21 +22,8 @@ if [ ! -d "$src" ]; then
   git -C "$repo" worktree add --detach "$src" "$commit"
 fi
 out=$repo/$("$python" -c 'import json, sys; print(json.load(open(sys.argv[1]))["out"])' "$src/$config")
-# The runs read `compare_with`'s results (an equal-compute budget's reference runs) from COMMIT's copy:
-# refuse a commit whose copy lacks finished runs of those methods that this checkout has.
-"$python" - "$src" "$repo" "$config" "$commit" <<'PY' || exit 1
-import json, sys
-from pathlib import Path
-src, repo, config, commit = sys.argv[1:]
-ref = json.loads((Path(src) / config).read_text()).get("compare_with")
-if ref:
-    def finished(root):
-        return {str(p.relative_to(root)) for m in ref["methods"] for p in (Path(root) / ref["results"] / "runs").glob(f"*/{m}/seed*/metrics.json")}
-    missing = sorted(finished(repo) - finished(src))
-    if missing:
-        sys.exit(f"run_pinned: {commit} lacks {len(missing)} finished run(s) of {ref['results']} that this checkout has "
-                 f"(e.g. {missing[0]}); its budgets would not see them: pin a commit that has them committed.")
-PY
+# The runs read `compare_with`'s results (an equal-compute budget's reference runs) from COMMIT's copy
+"$python" "$repo/eval/check_pinned_reference.py" "$src" "$repo" "$config"
 cd "$src"
 if [ -n "${CPUS:-}" ]; then
   python="taskset -c $CPUS $python"

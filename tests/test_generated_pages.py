@@ -54,12 +54,10 @@ def test_the_readme_headline_leads_with_the_paper_protocol(tmp_path):
     the same tasks at another budget is not set beside the paper."""
     headline = runpy.run_path(str(REPO / "eval/update_readme.py"))["paper_headline"]
     assert "is pending" in headline(tmp_path)[0]
-    row = lambda values: {
-        "returns": values,
-        "return_mean": sum(values) / 3,
-        "seeds": 3,
-        "commits": ["abc1234"],
-    }  # noqa: E731
+
+    def row(values):
+        return {"returns": values, "return_mean": sum(values) / 3, "seeds": 3, "commits": ["abc1234"]}
+
     sweep = {
         "command": "python -m lerobot_primenet.bench.sweep --config=configs/paper_mujoco.json",
         "config": {
