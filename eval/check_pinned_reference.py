@@ -21,11 +21,25 @@ def finished_runs(root: Path, results: str, methods: list[str]) -> set[str]:
     return {str(p.parent.relative_to(runs)) for m in methods for p in runs.glob(f"*/{m}/seed*/metrics.json")}
 
 
+def equal_compute(pinned: Path, config: str) -> bool:
+    """Whether a method of the pinned tree's sweep ``config`` has an equal-compute budget (a method is a
+    full definition or a piece of ``configs/methods/`` the entry ``use``-s)."""
+    path = Path(pinned) / config
+    for method in json.loads(path.read_text()).get("methods", []):
+        entry = {"use": method} if isinstance(method, str) else method
+        piece = path.parent / "methods" / f"{entry.get('use')}.json"
+        merged = {**(json.loads(piece.read_text()) if "use" in entry and piece.exists() else {}), **entry}
+        if merged.get("budget") == "equal_compute":
+            return True
+    return False
+
+
 def missing_reference_runs(pinned: Path, checkout: Path, config: str) -> list[str]:
     """The finished ``compare_with`` runs the checkout has and the pinned tree lacks (none without
-    ``compare_with``)."""
+    ``compare_with`` or without an equal-compute method, whose budget is the only thing a run reads
+    there)."""
     reference = json.loads((Path(pinned) / config).read_text()).get("compare_with")
-    if not reference:
+    if not reference or not equal_compute(pinned, config):
         return []
     results, methods = reference["results"], reference["methods"]
     return sorted(finished_runs(checkout, results, methods) - finished_runs(pinned, results, methods))

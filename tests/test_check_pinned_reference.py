@@ -11,12 +11,15 @@ REPO = Path(__file__).resolve().parents[1]
 CONFIG = "configs/anchors.json"
 
 
-def _tree(root: Path, runs: list[str], compare_with: bool = True) -> Path:
-    config = {"out": "eval/results/anchors"}
+def _tree(root: Path, runs: list[str], compare_with: bool = True, budget: str = "equal_compute") -> Path:
+    config = {"out": "eval/results/anchors", "methods": ["act_anchor", {"name": "bc", "policy_type": "bc"}]}
     if compare_with:
         config["compare_with"] = {"results": "eval/results/paper", "methods": ["primenet"]}
-    (root / "configs").mkdir(parents=True)
+    (root / "configs/methods").mkdir(parents=True)
     (root / CONFIG).write_text(json.dumps(config))
+    (root / "configs/methods/act_anchor.json").write_text(
+        json.dumps({"name": "act_anchor", "budget": budget})
+    )
     for run in runs:
         folder = root / "eval/results/paper/runs" / run
         folder.mkdir(parents=True)
@@ -38,3 +41,5 @@ def test_a_pinned_tree_missing_reference_runs_is_refused(tmp_path, capsys):
     assert script["main"]([str(recent), str(checkout), CONFIG]) == 0
     alone = _tree(tmp_path / "alone", [], compare_with=False)
     assert script["main"]([str(alone), str(checkout), CONFIG]) == 0
+    steps = _tree(tmp_path / "steps", [], budget="steps")  # compare_with for its table only: no budget read
+    assert script["main"]([str(steps), str(checkout), CONFIG]) == 0
