@@ -455,3 +455,18 @@ def test_protocol_sweep_evaluates_during_training_and_scores_the_last_evaluation
     text = (tmp_path / "bench/table.md").read_text()
     assert "score = mean of the last 2 of 3 evaluations" in text and "3 epochs = 9 steps" in text
     assert "| hopper_nv | random |" in text and (tmp_path / "bench/curves.png").exists()
+
+
+def test_the_headroom_reads_vanilla_bc_from_the_compared_sweep_where_the_sweep_has_none():
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
+    from lerobot_primenet.bench.report import expert_return, render_table, row_name
+
+    rows = {"act": {}, "vanilla_bc (paper)": {}}
+    assert row_name(rows, "vanilla_bc") == "vanilla_bc (paper)" and row_name(rows, "act") == "act"
+    assert row_name(rows, "dagger") is None
+    bench = Benchmark(name="hopper", demonstrator="shipped", expert="Hopper-v5")
+    cfg = SweepConfig(benchmarks=[bench], methods=[Method("act", "act")], seeds=[0, 1])
+    expert = expert_return(bench.expert_name)
+    entry = {"return_mean": expert / 2, "return_std": 1.0, "train_s_mean": 1.0, "seeds": 2}
+    text = render_table(cfg, {"hopper": {"act": entry, "vanilla_bc (paper)": entry}})
+    assert f"| hopper | Hopper-v5 | {expert:.0f} | 0.50 | – |" in text

@@ -144,6 +144,17 @@ def test_a_protocol_sweep_is_read_beside_the_paper(tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(sweep))
     assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
     assert (tmp_path / "reproduction.md").read_text() == paper.render(tmp_path.name, sweep)
+    # a sweep of other policies beside this one's rows is not set beside the paper, and its stale page goes
+    rows = results["hopper_noisy_velocity"]
+    sweep["results"] = {
+        "hopper_noisy_velocity": {"act": rows["vanilla_bc"], "primenet (paper_mujoco)": rows["primenet"]}
+    }
+    assert paper.render("stock", sweep) is None
+    (tmp_path / "results.json").write_text(json.dumps(sweep))
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]", "--check=true"]) == 1
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]"]) == 0
+    assert not (tmp_path / "reproduction.md").exists()
+    assert primenet_verdict.main([f"--folders=[{tmp_path}]", "--check=true"]) == 0
 
 
 def test_stock_rows_say_their_framing_and_when_they_are_under_trained():

@@ -34,11 +34,16 @@ PAPER_EPOCHS = 1000
 
 
 def paper_columns(sweep: dict) -> list[str]:
-    """The benchmarks of a sweep that are columns of the paper's table 2 run at its budget (1000 epochs):
-    a shorter sweep on the same tasks is not set beside the paper."""
+    """The benchmarks of a sweep that are columns of the paper's table 2 run at its budget (1000 epochs)
+    with rows of the paper's methods of its own: a shorter sweep on the same tasks, or one of other
+    policies shown beside another sweep's rows, is not set beside the paper."""
     benchmarks = sweep.get("config", {}).get("benchmarks", [])
     at_protocol = {b["name"] for b in benchmarks if b.get("epochs") == PAPER_EPOCHS}
-    return [bench for bench in sweep["results"] if bench in COLUMNS and bench in at_protocol]
+    return [
+        bench
+        for bench, rows in sweep["results"].items()
+        if bench in COLUMNS and bench in at_protocol and any(method in rows for method in TABLE2)
+    ]
 
 
 def _cell(entry: dict | None) -> str:

@@ -83,7 +83,9 @@ def paper_benchmarks(sweep: dict) -> list[str]:
         overrides = bench.get("policy_overrides", {})
         recipe = all(overrides.get(key) == value for key, value in PAPER_RECIPE.items())
         levels = not bench.get("suites") or set(LEVELS) <= set(bench["suites"])
-        if bench.get("env") == "urban_driving" and recipe and levels and bench["name"] in sweep["results"]:
+        rows = sweep["results"].get(bench["name"], {})
+        own = any(method in rows for method in NOCRASH[LEVELS[0]])  # not only another sweep's rows
+        if bench.get("env") == "urban_driving" and recipe and levels and own:
             names.append(bench["name"])
     return names
 

@@ -274,10 +274,12 @@ HEADROOM_COLUMNS = ["benchmark", "demonstrator", "its return", "BC / expert", "B
 
 def _headroom_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> list[str]:
     """How much room a benchmark leaves for the copycat problem: the demonstrator's return and vanilla
-    BC's share of it and of DAgger's (the paper's BC reaches 26-35% of DAgger on Hopper / HalfCheetah)."""
+    BC's share of it and of DAgger's (the paper's BC reaches 26-35% of DAgger on Hopper / HalfCheetah),
+    from the sweep's own rows or those of its ``compare_with`` sweep."""
     rows = []
     for bench in benches:
-        bc, dagger = (table[bench.name].get(name) for name in HEADROOM_ROWS)
+        rows_here = table[bench.name]
+        bc, dagger = (rows_here.get(row_name(rows_here, name)) for name in HEADROOM_ROWS)
         expert = expert_return(bench.expert_name) if bench.demonstrator == "shipped" else None
         rows.append(
             {
@@ -289,6 +291,14 @@ def _headroom_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> 
             }
         )
     return markdown_lines(pd.DataFrame(rows, columns=HEADROOM_COLUMNS))
+
+
+def row_name(rows: dict, method: str) -> str | None:
+    """The name of a benchmark's row of ``method``: the sweep's own, else the one taken from its
+    ``compare_with`` sweep (``<method> (<folder>)``); None where it has neither."""
+    if method in rows:
+        return method
+    return next((name for name in rows if name.startswith(f"{method} (")), None)
 
 
 def _extra_seeds(cfg: SweepConfig) -> str:

@@ -28,6 +28,7 @@ import pandas as pd
 from ..common.tables import markdown_lines
 from . import paper, paper_nocrash
 from .config import benchmark_steps
+from .report import row_name
 from .stats import CONFIDENCE, difference_ci, verdict
 
 RESULTS = Path("eval") / "results"
@@ -87,9 +88,7 @@ def _steps_trained(results: dict, method: str) -> list[int]:
 def reference_row(rows: dict) -> str | None:
     """The PrimeNet row of one benchmark: this sweep's own ``primenet``, else one taken from its
     ``compare_with`` sweep (``primenet (<folder>)``)."""
-    if REFERENCE in rows:
-        return REFERENCE
-    return next((name for name in rows if name.startswith(f"{REFERENCE} (")), None)
+    return row_name(rows, REFERENCE)
 
 
 def columns(bench: str, entry: dict) -> list[tuple[str, str]]:
@@ -241,8 +240,14 @@ def main(argv: list[str] | None = None) -> int:
             for page in (paper.render(folder.name, sweep), paper_nocrash.render(folder.name, sweep))
             if page
         ]
+        reproduction = folder / "reproduction.md"
         if beside_paper:
-            pages[folder / "reproduction.md"] = "\n".join(beside_paper)
+            pages[reproduction] = "\n".join(beside_paper)
+        elif reproduction.exists():  # the sweep is no longer set beside the paper
+            if args.check:
+                stale.append(f"{reproduction} (should not exist)")
+            else:
+                reproduction.unlink()
         for target, page in pages.items():
             if args.check:
                 if not target.exists() or target.read_text() != page:
