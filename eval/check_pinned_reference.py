@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from lerobot_primenet.bench.config import compose
+
 
 def finished_runs(root: Path, results: str, methods: list[str]) -> set[str]:
     """``runs/<benchmark>/<method>/seed<k>`` of every finished run (with ``metrics.json``) of ``methods``."""
@@ -22,16 +24,11 @@ def finished_runs(root: Path, results: str, methods: list[str]) -> set[str]:
 
 
 def equal_compute(pinned: Path, config: str) -> bool:
-    """Whether a method of the pinned tree's sweep ``config`` has an equal-compute budget (a method is a
-    full definition or a piece of ``configs/methods/`` the entry ``use``-s)."""
+    """Whether a method of the pinned tree's sweep ``config`` has an equal-compute budget (each method
+    entry composed with the pieces of that tree's ``configs/methods/``)."""
     path = Path(pinned) / config
-    for method in json.loads(path.read_text()).get("methods", []):
-        entry = {"use": method} if isinstance(method, str) else method
-        piece = path.parent / "methods" / f"{entry.get('use')}.json"
-        merged = {**(json.loads(piece.read_text()) if "use" in entry and piece.exists() else {}), **entry}
-        if merged.get("budget") == "equal_compute":
-            return True
-    return False
+    methods = json.loads(path.read_text()).get("methods", [])
+    return any(compose(m, path.parent / "methods").get("budget") == "equal_compute" for m in methods)
 
 
 def missing_reference_runs(pinned: Path, checkout: Path, config: str) -> list[str]:

@@ -38,6 +38,7 @@ import pandas as pd
 
 from lerobot_primenet.bench import paper, paper_nocrash
 from lerobot_primenet.bench.config import Benchmark
+from lerobot_primenet.bench.report import run_commits
 from lerobot_primenet.bench.verdict import is_sweep as sweep_results
 from lerobot_primenet.common.tables import markdown_lines
 
@@ -144,7 +145,7 @@ def paper_headline(results: Path) -> list[str]:
     if columns_run:
         lines += [
             f"At the paper's protocol, MuJoCo table 2 ([`{PAPER_MUJOCO}`](docs/results/{PAPER_MUJOCO}.md), "
-            f"`{config_path(mujoco)}`, runs at commit(s) {', '.join(_run_commits(mujoco))}): PrimeNet against "
+            f"`{config_path(mujoco)}`, runs at commit(s) {', '.join(run_commits(mujoco['results']))}): PrimeNet against "
             "vanilla BC, the gap's 95% bootstrap interval over seeds; **ahead** / **below** only where it "
             "excludes 0.",
             "",
@@ -160,7 +161,7 @@ def paper_headline(results: Path) -> list[str]:
     for bench in paper_nocrash.paper_benchmarks(driving) if is_sweep(driving) else []:
         lines += [
             f"At the paper's CARLA recipe, driving on highway-env ([`{PAPER_DRIVING}`]"
-            f"(docs/results/{PAPER_DRIVING}.md) `{bench}`, runs at commit(s) {', '.join(_run_commits(driving))}): "
+            f"(docs/results/{PAPER_DRIVING}.md) `{bench}`, runs at commit(s) {', '.join(run_commits(driving['results']))}): "
             "PrimeNet against vanilla BC per NoCrash traffic level, in % of routes; **fewer** / **more** "
             "timeouts and **ahead** / **below** on success only where the interval excludes 0.",
             "",
@@ -168,13 +169,6 @@ def paper_headline(results: Path) -> list[str]:
             "",
         ]
     return lines[:-1]
-
-
-def _run_commits(data: dict) -> list[str]:
-    """The commits a sweep's runs were trained at."""
-    return sorted(
-        {c for rows in data["results"].values() for e in rows.values() for c in e.get("commits", [])}
-    )
 
 
 def short_budget_headline(results: Path) -> str:

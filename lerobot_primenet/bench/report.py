@@ -306,9 +306,13 @@ def _extra_seeds(cfg: SweepConfig) -> str:
     return f" ({'; '.join(extra)})" if extra else ""
 
 
+def run_commits(table: dict) -> list[str]:
+    """The commits a table's runs were trained at (runs made before commits were recorded have none)."""
+    return sorted({c for rows in table.values() for e in rows.values() for c in e.get("commits", [])})
+
+
 def _commits_note(table: dict) -> list[str]:
-    """The commits this table's runs were trained at (runs made before commits were recorded have none)."""
-    commits = sorted({c for rows in table.values() for e in rows.values() for c in e.get("commits", [])})
+    commits = run_commits(table)
     return [f"Runs trained at commit(s): {', '.join(commits)}."] if commits else []
 
 
