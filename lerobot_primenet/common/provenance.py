@@ -20,11 +20,25 @@ def provenance(command: str, argv: list[str] | None = None) -> dict:
     }
 
 
-def current_commit() -> str:
-    """Short commit of the working tree, ``-dirty`` when it has uncommitted changes to tracked files."""
-    return subprocess.run(
-        ["git", "describe", "--always", "--dirty", "--abbrev=7"], capture_output=True, text=True
+# Files the project's scripts generate from run results: a change to them alone does not change the code a
+# result came from, so it does not make the tree "dirty" (regenerating a table before committing it would).
+GENERATED_PATHS = ("eval/results", "docs/results", "README.md")
+
+
+def current_commit(cwd: Path | str | None = None) -> str:
+    """Short commit of the working tree (``cwd``, or the current folder), ``-dirty`` when tracked files
+    other than the generated results (:data:`GENERATED_PATHS`) have uncommitted changes; empty outside git."""
+    head = subprocess.run(["git", "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True, cwd=cwd)
+    if head.returncode != 0:
+        return ""
+    excluded = [f":(top,exclude){path}" for path in GENERATED_PATHS]
+    changes = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=no", "--", ":(top)", *excluded],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
     ).stdout.strip()
+    return head.stdout.strip() + ("-dirty" if changes else "")
 
 
 def write_result(out: Path, result: dict, table_lines: list[str]) -> None:
