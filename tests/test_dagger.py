@@ -261,3 +261,25 @@ def test_a_training_pass_without_a_scheduler_keeps_the_learning_rate(monkeypatch
     monkeypatch.setattr(policy.config, "get_scheduler_preset", lambda: None)
     result = train_policy(policy, preprocessor, dataset, steps=3, batch_size=16, seed=0)
     assert result["scheduler"] is None and result["final_lr"] == 1e-3
+
+
+def test_a_budget_larger_than_the_seed_block_runs_and_only_leaving_the_block_is_refused(
+    tmp_path, hopper_demos, monkeypatch
+):
+    """The query budget may exceed the run's block of rollout seeds (episodes are many queries long); a run
+    whose rollouts would start an episode past its block stops and says so. Here a block of 3 seeds: 50
+    queries in episodes of 20 steps take 3 episodes and fit, 70 take 4 and do not."""
+    import lerobot_primenet.dagger as dagger
+
+    monkeypatch.setattr(dagger, "ROLLOUT_SEED_STRIDE", 3)
+    log = dagger.run_dagger(
+        hopper_args(hopper_demos, tmp_path / "fits", rounds=1, query_budget=50, steps_per_round=1),
+        expert=CountingExpert(),
+    )
+    assert log["total_queries"] == 50
+    assert log["rounds"][0]["episode_seeds"] == [dagger.rollout_seed(0, 0), dagger.rollout_seed(0, 2)]
+    with pytest.raises(ValueError, match="Rollout episode 3 is outside 0..2"):
+        dagger.run_dagger(
+            hopper_args(hopper_demos, tmp_path / "leaves", rounds=1, query_budget=70, steps_per_round=1),
+            expert=CountingExpert(),
+        )

@@ -262,12 +262,15 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
     here, not hours into a benchmark."""
     import dataclasses
 
+    import draccus
     import lerobot.policies  # noqa: F401  (registers the stock policy types)
     import pytest
     from lerobot.configs.policies import PreTrainedConfig
 
     import lerobot_primenet  # noqa: F401  (registers the plugin's policy types)
     from lerobot_primenet.bench.config import SweepConfig
+    from lerobot_primenet.bench.run import dagger_command
+    from lerobot_primenet.dagger import DAggerArgs, check_budget
 
     configs = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.json"))
     assert configs
@@ -290,6 +293,9 @@ def test_every_shipped_sweep_config_builds_its_policy_configs():
                 env_class = type(bench.env_config())
                 unknown = set(method.env_overrides) - {f.name for f in dataclasses.fields(env_class)}
                 assert not unknown, f"{path.name}: {method.name} sets unknown env options {sorted(unknown)}"
+                if method.trainer == "dagger":  # the command the sweep runs passes DAgger's own checks
+                    command, _ = dagger_command(cfg, bench, method, 0, Path("demos"), overrides, Path("run"))
+                    check_budget(draccus.parse(DAggerArgs, args=command[3:]))
 
 
 def test_compare_with_adds_the_rows_of_a_sweep_with_the_same_settings(tmp_path):
