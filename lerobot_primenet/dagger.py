@@ -39,8 +39,9 @@ Rollout seeds: episode ``e`` (counted over all rounds) of run seed ``s`` resets 
 episode's initial state or noise stream. Evaluation resets with ``100_000 + 1000 * s + i``
 (``bench.run.run_one``; LeRobot's ``eval_policy`` seeds ``start_seed + i``) and recordings with
 ``0..N``: both stay below 10,000,000 for run seeds below 9,900 and up to 1000 evaluation episodes. A
-run has at most one episode per expert query (``query_budget <= 100_000``), so it stays inside its own
-block of 100,000 seeds.
+run's rollouts stay inside its own block of 100,000 seeds: a run that would need more episodes stops with
+an error (the budget counts queries, and an episode is as many queries as it has steps, so a budget above
+100,000 queries fits in the block unless its episodes are very short).
 """
 
 from __future__ import annotations
@@ -122,12 +123,7 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     out = Path(args.output_dir)
     if out.exists():
         raise FileExistsError(f"{out} already exists; DAgger writes a new folder (nothing was overwritten).")
-    if args.rounds < 1 or args.query_budget < args.rounds:
-        raise ValueError("Need rounds >= 1 and query_budget >= rounds.")
-    if args.query_budget > ROLLOUT_SEED_STRIDE:  # every episode costs at least one query
-        raise ValueError(f"query_budget must be <= {ROLLOUT_SEED_STRIDE} (one rollout seed block per run).")
-    if args.epochs_per_pass < 0 or (args.epochs_per_pass == 0 and args.steps_per_round < 0):
-        raise ValueError("Need epochs_per_pass >= 0, and steps_per_round >= 0 when epochs_per_pass is 0.")
+    check_budget(args)
     env_cfg = args.env
     if expert is None:
         expert = get_task(env_cfg).expert(env_cfg, args.expert)
@@ -161,16 +157,18 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
 
     for round_index, budget in enumerate(per_round):
         training_pass(round_index)
-        first = rollout_seed(args.seed, episode)
+        first = episode
         with appending_to(args.repo_id, root) as writer:
-            queries, returns, next_seed = collect(policy, processors, rec, expert, writer, budget, first)
-        episode += next_seed - first
+            queries, returns, episode = collect(
+                policy, processors, rec, expert, writer, budget, args.seed, first
+            )
         log["rounds"].append(
             {
                 "round": round_index,
                 "queries": queries,
                 "learner_returns": returns,
-                "episode_seeds": [first, next_seed - 1],  # first and last reset seed of the round
+                # first and last reset seed of the round
+                "episode_seeds": [rollout_seed(args.seed, first), rollout_seed(args.seed, episode - 1)],
                 "dataset_frames": LeRobotDataset(args.repo_id, root=root).num_frames,
             }
         )
@@ -192,17 +190,29 @@ def run_dagger(args: DAggerArgs, expert: Callable[[np.ndarray], np.ndarray] | No
     return log
 
 
+def check_budget(args: DAggerArgs) -> None:
+    """Refuse rounds, queries or training passes that cannot run, naming the setting."""
+    if args.rounds < 1 or args.query_budget < args.rounds:
+        raise ValueError(
+            f"Need rounds >= 1 and query_budget >= rounds, got {args.rounds} and {args.query_budget}."
+        )
+    if args.epochs_per_pass < 0 or (args.epochs_per_pass == 0 and args.steps_per_round < 0):
+        raise ValueError("Need epochs_per_pass >= 0, and steps_per_round >= 0 when epochs_per_pass is 0.")
+
+
 @torch.no_grad()
-def collect(policy, processors, rec: RecordingEnv, expert, writer, budget: int, episode_seed: int):
-    """Roll out the learner for ``budget`` steps; label each visited state with the expert.
+def collect(policy, processors, rec: RecordingEnv, expert, writer, budget: int, run_seed: int, episode: int):
+    """Roll out the learner for ``budget`` steps from rollout ``episode`` of run ``run_seed`` on (reset
+    seeds: :func:`rollout_seed`); label each visited state with the expert. Returns the queries, the
+    episodes' returns and the index of the next episode.
 
     ``processors`` = (env pre, env post, policy pre, policy post), applied as ``lerobot-eval`` does.
     """
     env_preprocessor, env_postprocessor, preprocessor, postprocessor = processors
     queries, returns = 0, []
     while queries < budget:
-        obs, info = rec.env.reset(seed=episode_seed)
-        episode_seed += 1
+        obs, info = rec.env.reset(seed=rollout_seed(run_seed, episode))
+        episode += 1
         policy.reset()
         done, total, step = False, 0.0, 0
         while not done and queries < budget:
@@ -219,7 +229,7 @@ def collect(policy, processors, rec: RecordingEnv, expert, writer, budget: int, 
             done = terminated or truncated
         writer.save_episode()
         returns.append(round(total, 1))
-    return queries, returns, episode_seed
+    return queries, returns, episode
 
 
 def _batched(obs):
