@@ -79,6 +79,8 @@ def test_committed_table_regenerates_from_its_run_files(path, tmp_path, monkeypa
         target = out / metrics.relative_to(committed)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(metrics, target)
+        if metrics.with_name("run.log").exists():  # the final training losses come from the run logs
+            shutil.copy(metrics.with_name("run.log"), target.with_name("run.log"))
     if (committed / SIZES_FILE).exists():  # the model sizes outlive the checkpoints they were read from
         shutil.copy(committed / SIZES_FILE, out / SIZES_FILE)
     aggregate(SweepConfig.load(path, out), path.relative_to(REPO))

@@ -17,6 +17,7 @@ from ..common.tables import markdown_lines, mean_pm_std
 from .config import Benchmark, SweepConfig, run_dir
 from .model_size import update_model_sizes
 from .stats import seed_std
+from .training_log import diverged_note, final_training_loss
 
 
 def expert_return(name: str) -> float | None:
@@ -42,6 +43,9 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 continue
             parameters = sizes.get(bench.name, {}).get(method.name)
             extra = {} if parameters is None else {"parameters": parameters}
+            losses = [final_training_loss(p.with_name("run.log")) for p in runs if p.exists()]
+            if any(loss is not None for loss in losses):
+                extra["final_losses"] = losses
             if method.budget != "steps":  # its steps came from a time budget or a stopping rule
                 extra["steps_trained"] = [int(m["step"]) for m in metrics]
             if per_suite(bench):
@@ -241,7 +245,12 @@ def render_table(cfg: SweepConfig, table: dict) -> str:
     ]
     benches = [b for b in cfg.benchmarks if b.name in table and not per_suite(b)]
     demonstrators = {b.name: b.demonstrator for b in cfg.benchmarks if b.name in table}
-    footer = [*_incomplete_note(cfg, table), f"Demonstrators: {demonstrators}.", *_commits_note(table)]
+    footer = [
+        *_incomplete_note(cfg, table),
+        *diverged_note(table),
+        f"Demonstrators: {demonstrators}.",
+        *_commits_note(table),
+    ]
     if not benches:
         return "\n".join([*suite_tables, *footer]) + "\n"
     budget = (

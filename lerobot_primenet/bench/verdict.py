@@ -30,6 +30,7 @@ from . import paper, paper_nocrash
 from .config import benchmark_steps
 from .report import row_name
 from .stats import CONFIDENCE, difference_ci, verdict
+from .training_log import diverged_note
 
 RESULTS = Path("eval") / "results"
 REFERENCE = "primenet"
@@ -191,6 +192,7 @@ def render(folder_name: str, sweep: dict) -> str | None:
     lines += markdown_lines(pd.DataFrame(rows, columns=["method", *titles, tally]))
     notes = stock_notes(sweep["config"], sweep["results"])
     lines += ["", "Stock LeRobot rows:", "", *(f"- {note}" for note in notes)] if notes else []
+    lines += ["", *diverged] if (diverged := diverged_note(sweep["results"])) else []
     lines += ["", f"From `{sweep['command']}` at commit {sweep['commit']}, {sweep['date']}."]
     return "\n".join(lines) + "\n"
 
