@@ -44,6 +44,9 @@ def test_a_row_far_above_vanilla_bcs_loss_or_not_finite_is_diverged_and_a_workin
     (note,) = diverged_note(table)
     assert "fca on drive (final training loss 5912 against vanilla_bc's 0.06)" in note
     assert diverged_note({"drive": {k: table["drive"][k] for k in ("vanilla_bc", "primenet")}}) == []
+    # a stock sweep's BC row is the one taken from the sweep it is compared with
+    stock = {"drive": {"vanilla_bc (paper)": {"final_losses": [0.05]}, "act": {"final_losses": [9.0]}}}
+    assert [r["method"] for r in diverged_rows(stock)] == ["act"]
 
 
 def test_the_sweep_table_names_a_diverged_row():
@@ -58,3 +61,28 @@ def test_the_sweep_table_names_a_diverged_row():
     assert "Training diverged" in render_table(cfg, table) and "fca on a" in render_table(cfg, table)
     table["a"]["fca"]["final_losses"] = [0.2]
     assert "Training diverged" not in render_table(cfg, table)
+
+
+def test_the_sweep_keeps_final_losses_of_the_plugins_methods_only(tmp_path):
+    """A stock policy's loss is its own objective (VQ-BeT's is in the thousands when it trains well), so
+    only the plugin's rows carry a final loss to compare with BC's."""
+    import json
+
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig, run_dir
+    from lerobot_primenet.bench.report import aggregate
+
+    cfg = SweepConfig(
+        benchmarks=[Benchmark(name="hop")],
+        methods=[Method("vanilla_bc", "bc"), Method("vqbet", "vqbet")],
+        out=str(tmp_path),
+        seeds=[0],
+    )
+    for method, loss in (("vanilla_bc", 0.05), ("vqbet", 1200.0)):
+        run = run_dir(cfg, "hop", method, 0)
+        run.mkdir(parents=True)
+        (run / "metrics.json").write_text(json.dumps({"avg_return": 1.0, "pc_success": 0.0, "train_s": 1.0}))
+        (run / "run.log").write_text(summary(loss) + "\n")
+    table = aggregate(cfg)
+    assert table["hop"]["vanilla_bc"]["final_losses"] == [0.05]
+    assert "final_losses" not in table["hop"]["vqbet"]
+    assert "Training diverged" not in (tmp_path / "table.md").read_text()

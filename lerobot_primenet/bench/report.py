@@ -14,6 +14,7 @@ import pandas as pd
 
 from ..common.provenance import provenance
 from ..common.tables import markdown_lines, mean_pm_std
+from ..policies import METHODS
 from .config import Benchmark, SweepConfig, run_dir
 from .model_size import update_model_sizes
 from .stats import seed_std
@@ -43,8 +44,10 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 continue
             parameters = sizes.get(bench.name, {}).get(method.name)
             extra = {} if parameters is None else {"parameters": parameters}
+            # the plugin's methods share BC's loss on the action, so their final losses compare; a stock
+            # policy's loss is its own objective (VQ-BeT weights its offset term 10000x) and is not kept
             losses = [final_training_loss(p.with_name("run.log")) for p in runs if p.exists()]
-            if any(loss is not None for loss in losses):
+            if method.policy_type in METHODS and any(loss is not None for loss in losses):
                 extra["final_losses"] = losses
             if method.budget != "steps":  # its steps came from a time budget or a stopping rule
                 extra["steps_trained"] = [int(m["step"]) for m in metrics]

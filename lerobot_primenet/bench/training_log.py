@@ -16,7 +16,8 @@ import numpy as np
 
 SUMMARY_START = "{'steps':"
 # A row's mean final training loss this many times vanilla BC's on the same benchmark marks a run whose
-# training diverged: the methods share BC's loss on the action, so a working run ends near BC's.
+# training diverged: the plugin's methods share BC's loss on the action, so a working run ends near BC's
+# (the sweep keeps no final loss for a stock policy, whose loss is its own objective).
 DIVERGENCE_FACTOR = 100.0
 BASELINE = "vanilla_bc"
 
@@ -40,13 +41,16 @@ def final_training_loss(run_log: Path) -> float | None:
 def diverged_rows(table: dict, factor: float = DIVERGENCE_FACTOR) -> list[dict]:
     """``{"benchmark", "method", "final_loss", "baseline_loss"}`` for every row of ``table`` (benchmark ->
     method -> entry with ``final_losses``) whose mean final loss is not finite or is ``factor`` times
-    vanilla BC's on its benchmark or more."""
+    vanilla BC's on its benchmark (its own row, or the one from its ``compare_with``) or more."""
+    from .report import row_name  # report imports this module
+
     found = []
     for bench, rows in table.items():
-        baseline = _mean_loss(rows.get(BASELINE, {}))
+        baseline_row = row_name(rows, BASELINE)  # a stock sweep's BC row comes from its compare_with
+        baseline = None if baseline_row is None else _mean_loss(rows[baseline_row])
         for method, entry in rows.items():
             loss = _mean_loss(entry)
-            if method == BASELINE or loss is None:
+            if method == baseline_row or loss is None:
                 continue
             if not np.isfinite(loss) or (baseline is not None and loss >= factor * baseline):
                 found.append(
