@@ -464,8 +464,8 @@ def test_protocol_sweep_evaluates_during_training_and_scores_the_last_evaluation
 
 
 def test_the_headroom_reads_vanilla_bc_from_the_compared_sweep_where_the_sweep_has_none():
-    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig
-    from lerobot_primenet.bench.report import expert_return, render_table, row_name
+    from lerobot_primenet.bench.config import Benchmark, Method, SweepConfig, row_name
+    from lerobot_primenet.bench.report import expert_return, render_table
 
     rows = {"act": {}, "vanilla_bc (paper)": {}}
     assert row_name(rows, "vanilla_bc") == "vanilla_bc (paper)" and row_name(rows, "act") == "act"

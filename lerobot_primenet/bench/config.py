@@ -197,6 +197,14 @@ class Reference:
     methods: list[str]
 
 
+def row_name(rows: dict, method: str) -> str | None:
+    """The name of a benchmark's row of ``method``: the sweep's own, else the one taken from its
+    ``compare_with`` sweep (``<method> (<folder>)``); None where it has neither."""
+    if method in rows:
+        return method
+    return next((name for name in rows if name.startswith(f"{method} (")), None)
+
+
 @dataclass
 class SweepConfig:
     benchmarks: list[Benchmark]

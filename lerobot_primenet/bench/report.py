@@ -15,7 +15,7 @@ import pandas as pd
 from ..common.provenance import provenance
 from ..common.tables import markdown_lines, mean_pm_std
 from ..policies import METHODS
-from .config import Benchmark, SweepConfig, run_dir
+from .config import Benchmark, SweepConfig, row_name, run_dir
 from .model_size import update_model_sizes
 from .stats import seed_std
 from .training_log import diverged_note, final_training_loss
@@ -303,14 +303,6 @@ def _headroom_table(cfg: SweepConfig, table: dict, benches: list[Benchmark]) -> 
             }
         )
     return markdown_lines(pd.DataFrame(rows, columns=HEADROOM_COLUMNS))
-
-
-def row_name(rows: dict, method: str) -> str | None:
-    """The name of a benchmark's row of ``method``: the sweep's own, else the one taken from its
-    ``compare_with`` sweep (``<method> (<folder>)``); None where it has neither."""
-    if method in rows:
-        return method
-    return next((name for name in rows if name.startswith(f"{method} (")), None)
 
 
 def _extra_seeds(cfg: SweepConfig) -> str:

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import row_name
+
 SUMMARY_START = "{'steps':"
 # A row's mean final training loss this many times vanilla BC's on the same benchmark marks a run whose
 # training diverged: the plugin's methods share BC's loss on the action, so a working run ends near BC's
@@ -42,8 +44,6 @@ def diverged_rows(table: dict, factor: float = DIVERGENCE_FACTOR) -> list[dict]:
     """``{"benchmark", "method", "final_loss", "baseline_loss"}`` for every row of ``table`` (benchmark ->
     method -> entry with ``final_losses``) whose mean final loss is not finite or is ``factor`` times
     vanilla BC's on its benchmark (its own row, or the one from its ``compare_with``) or more."""
-    from .report import row_name  # report imports this module
-
     found = []
     for bench, rows in table.items():
         baseline_row = row_name(rows, BASELINE)  # a stock sweep's BC row comes from its compare_with

@@ -27,8 +27,7 @@ import pandas as pd
 
 from ..common.tables import markdown_lines
 from . import paper, paper_nocrash
-from .config import benchmark_steps
-from .report import row_name
+from .config import benchmark_steps, row_name
 from .stats import CONFIDENCE, difference_ci, verdict
 from .training_log import diverged_note
 
