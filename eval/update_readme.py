@@ -39,6 +39,7 @@ import pandas as pd
 from lerobot_primenet.bench import paper, paper_nocrash
 from lerobot_primenet.bench.config import Benchmark
 from lerobot_primenet.bench.report import run_commits
+from lerobot_primenet.bench.verdict import gap_text, stock_comparisons
 from lerobot_primenet.bench.verdict import is_sweep as sweep_results
 from lerobot_primenet.common.tables import markdown_lines
 
@@ -216,7 +217,71 @@ def short_budget_headline(results: Path) -> str:
     return "\n".join(lines)
 
 
-GENERATED = {"headline": headline}
+# framings of the stock rows in the order the README lists them: the fair comparisons first
+STOCK_ORDER = ("equal_compute", "converged", "steps")
+
+
+def stock_headline(results: Path) -> str:
+    """Every stock LeRobot row of every sweep against PrimeNet, by framing: the gap with its interval
+    where the sweep has one column (else the columns PrimeNet is ahead / inside / below on), the steps
+    beside LeRobot's published budget, and the training time beside PrimeNet's."""
+    rows_out = []
+    for sweep in sweeps(results):
+        data = load_results(results / sweep)
+        for entry in stock_comparisons(data):
+            row, records = entry["row"], entry["records"]
+            if len(records) == 1:
+                versus = gap_text(records[0])
+            else:
+                count = {
+                    w: sum(r["verdict"] == w for r in records) for w in ("ahead", "inside", "below", "n/a")
+                }
+                versus = f"{count['ahead']} / {count['inside']} / {count['below']} of {len(records)} columns"
+                versus += f" ({count['n/a']} n/a)" if count["n/a"] else ""
+            steps = f"{row.steps_text()} (LeRobot's: {row.published_steps})"
+            steps += ": under-trained" if row.under_trained else ""
+            reference = entry["reference_train_s"]
+            train = f"{entry['train_s']:.0f}" + (f" ({reference:.0f})" if reference is not None else "")
+            weights = f"{entry['parameters']:,}" if entry["parameters"] else None
+            rows_out.append(
+                (
+                    STOCK_ORDER.index(row.budget),
+                    [
+                        f"[`{sweep}`](docs/results/{sweep}.md)",
+                        row.name,
+                        row.framing,
+                        versus,
+                        steps,
+                        train,
+                        weights,
+                    ],
+                )
+            )
+    if not rows_out:
+        return "No stock LeRobot row has finished a run yet."
+    rows_out.sort(key=lambda pair: pair[0])
+    header = [
+        "sweep",
+        "stock row",
+        "framing",
+        "PrimeNet - row [95% CI] (or ahead / inside / below)",
+        "steps",
+        "train s (PrimeNet's)",
+        "weights",
+    ]
+    return "\n".join(
+        [
+            "Stock LeRobot policies against PrimeNet on the same data, seeds and evaluation, by framing "
+            "([budget rules](docs/benchmarks.md#budget-rules)); at CPU sizes, not LeRobot's defaults "
+            "([docs/policies/stock.md](docs/policies/stock.md)); **ahead** / **below** only where the "
+            "interval excludes 0; in parentheses a row's seed count where it has fewer than PrimeNet.",
+            "",
+            *markdown_lines(pd.DataFrame([cells for _, cells in rows_out], columns=header)),
+        ]
+    )
+
+
+GENERATED = {"headline": headline, "stock": stock_headline}
 
 
 def render(text: str, results: Path) -> str:

@@ -79,3 +79,52 @@ def test_the_readme_headline_leads_with_the_paper_protocol(tmp_path):
     sweep["config"]["benchmarks"][0]["epochs"] = 10  # a short-budget sweep of the same column
     (tmp_path / "paper_mujoco/results.json").write_text(json.dumps(sweep))
     assert "is pending" in headline(tmp_path)[0]
+
+
+def test_the_readme_stock_table_gives_each_rows_framing_gap_and_compute(tmp_path):
+    """One line per stock row with finished runs, the fair framings first: its gap to PrimeNet with the
+    interval (one column), its steps beside LeRobot's published budget and its training time beside
+    PrimeNet's; a row not run yet is left out."""
+    stock_headline = runpy.run_path(str(REPO / "eval/update_readme.py"))["stock_headline"]
+    assert stock_headline(tmp_path) == "No stock LeRobot row has finished a run yet."
+
+    def row(values, train_s, **extra):
+        return {"returns": values, "return_mean": sum(values) / len(values), "return_std": 1.0,
+                "seeds": len(values), "train_s_mean": train_s, **extra}  # fmt: skip
+
+    def write(name, methods, rows, benchmarks):
+        sweep = {"config": {"steps": 2000, "batch_size": 64, "benchmarks": benchmarks, "methods": methods},
+                 "results": {"hopper": rows}}  # fmt: skip
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "results.json").write_text(json.dumps(sweep))
+
+    write(
+        "anchors",
+        [
+            {"name": "primenet", "policy_type": "primenet"},
+            {"name": "act_equal", "policy_type": "act", "budget": "equal_compute"},
+            {"name": "act_converged", "policy_type": "act", "budget": "converged"},
+        ],
+        {
+            "primenet": row([1500.0, 1600.0, 1700.0], 3000.0),
+            "act_equal": row(
+                [500.0, 600.0, 700.0], 3100.0, steps_trained=[70000, 75000, 72000], parameters=1234
+            ),
+        },
+        [{"name": "hopper", "frames": 1000}],
+    )
+    write(
+        "short",
+        [{"name": "primenet", "policy_type": "primenet"}, {"name": "act", "policy_type": "act"}],
+        {"primenet": row([1.0, 2.0], 90.0), "act": row([1.0, 2.0], 600.0)},
+        [{"name": "hopper", "frames": 128000}],
+    )
+    lines = [line for line in stock_headline(tmp_path).splitlines() if line.startswith("| [`")]
+    assert len(lines) == 2 and "act_converged" not in "".join(lines)
+    anchors, short = lines
+    assert (
+        "| act_equal | equal training time" in anchors and "| +1000 [" in anchors and "**ahead**" in anchors
+    )
+    assert "| 70000-75000 (LeRobot's: 100000): under-trained | 3100 (3000) | 1,234 |" in anchors
+    assert "| act | equal gradient steps" in short and " inside |" in short
+    assert "| 2000 (LeRobot's: 100000): under-trained | 600 (90) |" in short

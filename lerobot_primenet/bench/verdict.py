@@ -44,10 +44,39 @@ FRAMINGS = {
 }
 
 
-def stock_notes(config: dict, results: dict | None = None) -> list[str]:
-    """One line per stock LeRobot row of a sweep: which comparison it is (its budget rule), the steps it
-    trained where a time budget or a stopping rule set them (from ``results``), and whether that is fewer
-    than LeRobot's published run of that policy."""
+@dataclass(frozen=True)
+class StockRow:
+    """A stock LeRobot row of a sweep: its budget rule and the gradient steps its runs trained."""
+
+    name: str
+    policy_type: str
+    budget: str  # a key of FRAMINGS
+    steps: list[int]  # planned steps per benchmark ("steps"), else each finished run's
+    cap: int | None = None  # a converged row's max_steps
+
+    @property
+    def framing(self) -> str:
+        return FRAMINGS[self.budget]
+
+    @property
+    def published_steps(self) -> int:
+        return PUBLISHED_STEPS[self.policy_type]
+
+    @property
+    def under_trained(self) -> bool:
+        return bool(self.steps) and max(self.steps) < self.published_steps
+
+    def steps_text(self) -> str:
+        """``"900"`` or ``"40000-100000"``; empty before any run finished."""
+        if not self.steps:
+            return ""
+        low, high = min(self.steps), max(self.steps)
+        return f"{low}" + (f"-{high}" if high > low else "")
+
+
+def stock_rows(config: dict, results: dict | None = None) -> list[StockRow]:
+    """The stock LeRobot rows of a sweep (policy types with a published budget), in config order; steps
+    of a time budget or a stopping rule come from ``results``."""
     stock = [m for m in config.get("methods", []) if m["policy_type"] in PUBLISHED_STEPS]
     if not stock:
         return []
@@ -55,23 +84,35 @@ def stock_notes(config: dict, results: dict | None = None) -> list[str]:
         benchmark_steps(config["steps"], config["batch_size"], b["frames"], b.get("epochs"))
         for b in config["benchmarks"]
     ]
-    notes = []
+    rows = []
     for method in stock:
-        published = PUBLISHED_STEPS[method["policy_type"]]
         budget = method.get("budget", "steps")
-        line = f"{method['name']} ({method['policy_type']}): {FRAMINGS[budget]}"
         steps = planned if budget == "steps" else _steps_trained(results or {}, method["name"])
-        if budget != "steps" and steps:
-            line += f", {min(steps)}" + (f"-{max(steps)}" if max(steps) > min(steps) else "") + " steps"
-            cap = (method.get("early_stopping") or {}).get("max_steps")
-            if budget == "converged" and cap is not None:
-                line += f" (cap {cap}; {sum(s >= cap for s in steps)} of {len(steps)} runs reached it)"
-        if steps and max(steps) < published:
-            if budget == "steps":
-                line += f", at most {max(steps)} steps"
+        cap = (method.get("early_stopping") or {}).get("max_steps") if budget == "converged" else None
+        rows.append(StockRow(method["name"], method["policy_type"], budget, steps, cap))
+    return rows
+
+
+def stock_notes(config: dict, results: dict | None = None) -> list[str]:
+    """One line per stock LeRobot row of a sweep: which comparison it is (its budget rule), the steps it
+    trained where a time budget or a stopping rule set them (from ``results``), and whether that is fewer
+    than LeRobot's published run of that policy."""
+    rows = stock_rows(config, results)
+    if not rows:
+        return []
+    notes = []
+    for row in rows:
+        line = f"{row.name} ({row.policy_type}): {row.framing}"
+        if row.budget != "steps" and row.steps:
+            line += f", {row.steps_text()} steps"
+            if row.cap is not None:
+                line += f" (cap {row.cap}; {sum(s >= row.cap for s in row.steps)} of {len(row.steps)} runs reached it)"
+        if row.under_trained:
+            if row.budget == "steps":
+                line += f", at most {max(row.steps)} steps"
             line += (
-                f": under-trained relative to LeRobot's published budget for {method['policy_type']} "
-                f"({published} steps)"
+                f": under-trained relative to LeRobot's published budget for {row.policy_type} "
+                f"({row.published_steps} steps)"
             )
         notes.append(line + ".")
     return [
@@ -140,12 +181,48 @@ def compare(results: dict) -> list[dict]:
     return records
 
 
+def stock_comparisons(sweep: dict) -> list[dict]:
+    """Per stock row with finished runs: its :class:`StockRow`, PrimeNet's verdicts against it over the
+    sweep's columns (``compare`` records) and the mean training seconds of both (over benchmarks)."""
+    records = compare(sweep["results"])
+    out = []
+    for row in stock_rows(sweep["config"], sweep["results"]):
+        mine = [r for r in records if r["method"] == row.name]
+        if not mine:
+            continue
+        benches = [rows for rows in sweep["results"].values() if row.name in rows]
+        train = [rows[row.name]["train_s_mean"] for rows in benches]
+        ref_train = [rows[reference_row(rows)]["train_s_mean"] for rows in benches if reference_row(rows)]
+        out.append(
+            {
+                "row": row,
+                "records": mine,
+                "train_s": sum(train) / len(train),
+                "reference_train_s": sum(ref_train) / len(ref_train) if ref_train else None,
+                "parameters": benches[0][row.name].get("parameters"),
+            }
+        )
+    return out
+
+
 def _number(value: float, percent: bool) -> str:
     return f"{value:.1f}" if percent else f"{value:.0f}"
 
 
 def _signed(value: float, percent: bool) -> str:
     return ("+" if value >= 0 else "−") + _number(abs(value), percent)
+
+
+def gap_text(record: dict) -> str:
+    """One ``compare`` record as a cell: ``+885 [+385, +1271] **ahead**``, with the row's seed count in
+    parentheses where it has fewer seeds than PrimeNet."""
+    percent = "success" in record["column"]
+    gap = _signed(record["gap"], percent)
+    if record["ci"] is not None:
+        gap += f" [{_signed(record['ci'][0], percent)}, {_signed(record['ci'][1], percent)}]"
+    word = f"**{record['verdict']}**" if record["verdict"] in ("ahead", "below") else record["verdict"]
+    seeds = f" ({record['method_seeds']})" if record["method_seeds"] < record["primenet_seeds"] else ""
+    return f"{gap} {word}{seeds}"
 
 
 def render(folder_name: str, sweep: dict) -> str | None:
@@ -180,13 +257,7 @@ def render(folder_name: str, sweep: dict) -> str | None:
             if r is None:
                 continue
             counts[r["verdict"]] += 1
-            percent = "success" in title
-            gap = _signed(r["gap"], percent)
-            if r["ci"] is not None:
-                gap += f" [{_signed(r['ci'][0], percent)}, {_signed(r['ci'][1], percent)}]"
-            word = f"**{r['verdict']}**" if r["verdict"] in ("ahead", "below") else r["verdict"]
-            seeds = f" ({r['method_seeds']})" if r["method_seeds"] < r["primenet_seeds"] else ""
-            row[title] = f"{gap} {word}{seeds}"
+            row[title] = gap_text(r)
         rows.append({**row, tally: f"{counts['ahead']} / {counts['inside']} / {counts['below']}"})
     lines += markdown_lines(pd.DataFrame(rows, columns=["method", *titles, tally]))
     notes = stock_notes(sweep["config"], sweep["results"])
