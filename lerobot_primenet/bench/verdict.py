@@ -192,7 +192,7 @@ def stock_comparisons(sweep: dict) -> list[dict]:
             continue
         benches = [rows for rows in sweep["results"].values() if row.name in rows]
         train = [rows[row.name]["train_s_mean"] for rows in benches]
-        ref_train = [rows[reference_row(rows)]["train_s_mean"] for rows in benches if reference_row(rows)]
+        ref_train = [rows[ref]["train_s_mean"] for rows in benches if (ref := reference_row(rows))]
         out.append(
             {
                 "row": row,
