@@ -25,8 +25,10 @@ out=$repo/$("$python" -c 'import json, sys; print(json.load(open(sys.argv[1]))["
 # The runs read `compare_with`'s results (an equal-compute budget's reference runs) from COMMIT's copy
 "$python" "$repo/eval/check_pinned_reference.py" "$src" "$repo" "$config"
 cd "$src"
+# the runs themselves (xargs' children) carry the affinity; the listing step needs none
+pin=()
 if [ -n "${CPUS:-}" ]; then
-  python="taskset -c $CPUS $python"
+  pin=(taskset -c "$CPUS")
 fi
 # commits before the sweep's draccus command line took a positional config and --print-commands
 if grep -q "class SweepArgs" lerobot_primenet/bench/sweep.py; then
@@ -35,6 +37,6 @@ else
   list=("$config" --out "$out" --print-commands)
 fi
 # a run's last three words are its benchmark, method and seed (bare, or as --benchmark= --method= --seed=)
-$python -m lerobot_primenet.bench.sweep "${list[@]}" \
+"$python" -m lerobot_primenet.bench.sweep "${list[@]}" \
   | awk -v re="$filter" '{ run = $(NF-2) " " $(NF-1) " " $NF; gsub(/--(benchmark|method|seed)=/, "", run); if (run ~ re) print }' \
-  | xargs -P "$jobs" -I{} sh -c '{} > /dev/null 2>&1 || echo "failed: {}"'
+  | "${pin[@]}" xargs -P "$jobs" -I{} sh -c '{} > /dev/null 2>&1 || echo "failed: {}"'
