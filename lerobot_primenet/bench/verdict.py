@@ -40,7 +40,7 @@ PUBLISHED_STEPS = {"act": 100_000, "diffusion": 200_000, "vqbet": 250_000}
 FRAMINGS = {
     "steps": "equal gradient steps with the plugin's methods",
     "equal_compute": "equal training time with the reference method's runs",
-    "converged": "trained until its held-out loss stopped improving",
+    "converged": "trained until its held-out loss stopped improving or it reached its step cap",
 }
 
 
