@@ -238,6 +238,8 @@ def stock_headline(results: Path) -> str:
                 }
                 versus = f"{count['ahead']} / {count['inside']} / {count['below']} of {len(records)} columns"
                 versus += f" ({count['n/a']} n/a)" if count["n/a"] else ""
+                fewest = min(r["method_seeds"] for r in records)
+                versus += f" ({fewest})" if fewest < max(r["primenet_seeds"] for r in records) else ""
             steps = f"{row.steps_text()} (LeRobot's: {row.published_steps})"
             steps += ": under-trained" if row.under_trained else ""
             reference = entry["reference_train_s"]

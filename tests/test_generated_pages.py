@@ -92,9 +92,9 @@ def test_the_readme_stock_table_gives_each_rows_framing_gap_and_compute(tmp_path
         return {"returns": values, "return_mean": sum(values) / len(values), "return_std": 1.0,
                 "seeds": len(values), "train_s_mean": train_s, **extra}  # fmt: skip
 
-    def write(name, methods, rows, benchmarks):
+    def write(name, methods, rows, benchmarks, more_columns=()):
         sweep = {"config": {"steps": 2000, "batch_size": 64, "benchmarks": benchmarks, "methods": methods},
-                 "results": {"hopper": rows}}  # fmt: skip
+                 "results": {"hopper": rows, **{column: rows for column in more_columns}}}  # fmt: skip
         (tmp_path / name).mkdir()
         (tmp_path / name / "results.json").write_text(json.dumps(sweep))
 
@@ -119,9 +119,19 @@ def test_the_readme_stock_table_gives_each_rows_framing_gap_and_compute(tmp_path
         {"primenet": row([1.0, 2.0], 90.0), "act": row([1.0, 2.0], 600.0)},
         [{"name": "hopper", "frames": 128000}],
     )
+    write(
+        "two_columns",
+        [{"name": "primenet", "policy_type": "primenet"}, {"name": "act", "policy_type": "act"}],
+        {"primenet": row([1500.0, 1600.0, 1700.0], 90.0), "act": row([500.0, 600.0], 600.0)},
+        [{"name": "hopper", "frames": 128000}, {"name": "walker", "frames": 128000}],
+        more_columns=["walker"],
+    )
     lines = [line for line in stock_headline(tmp_path).splitlines() if line.startswith("| [`")]
-    assert len(lines) == 2 and "act_converged" not in "".join(lines)
-    anchors, short = lines
+    assert len(lines) == 3 and "act_converged" not in "".join(lines)
+    anchors, short, two_columns = (
+        [line for line in lines if f"[`{name}`]" in line][0] for name in ("anchors", "short", "two_columns")
+    )
+    assert "| 2 / 0 / 0 of 2 columns (2) |" in two_columns  # a row with fewer seeds says so
     assert (
         "| act_equal | equal training time" in anchors and "| +1000 [" in anchors and "**ahead**" in anchors
     )
