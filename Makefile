@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 DEPS_STAMP := $(VENV)/.deps-installed
 export HF_HUB_OFFLINE := 1
 
-.PHONY: venv install test test-fast docs-check demo demo-cli bench-small bench bench-mujoco bench-mujoco-stock bench-driving-small bench-driving-stock ablations ablations-mujoco clean-venv
+.PHONY: venv install test test-fast test-install docs-check demo demo-cli bench-small bench bench-mujoco bench-mujoco-stock bench-driving-small bench-driving-stock ablations ablations-mujoco clean-venv
 
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
@@ -28,11 +28,16 @@ install: venv
 # One worker per core, at most 4: every worker starts lerobot-train / lerobot-eval subprocesses that load
 # torch, so one per core on a many-core machine would multiply the memory the suite needs.
 test: install
-	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto --maxprocesses=4 tests
+	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto --maxprocesses=4 -m "not install" tests
 
 # The inner loop: everything but the subprocess runs of the CLIs and trainers (marked slow).
 test-fast: install
-	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto --maxprocesses=4 -m "not slow" tests
+	PRIMENET_EXPECT_INSTALLED=1 $(BIN)/pytest -q -n auto --maxprocesses=4 -m "not slow and not install" tests
+
+# The install contract: each extra combination the README names in a fresh venv (uv, from its cache)
+# runs every console script's --help and imports what its extras allow.
+test-install: venv
+	$(BIN)/pytest -q -n auto --maxprocesses=4 -m install tests/test_install.py
 
 # Generated pages and tables are what their result files give (README, docs, verdicts, experts table).
 docs-check: venv
