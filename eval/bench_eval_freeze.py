@@ -24,7 +24,7 @@ import pandas as pd
 import torch
 from lerobot.envs import EnvConfig
 
-from lerobot_primenet.bench.config import SweepConfig, run_dir
+from lerobot_primenet.bench.config import TRAINED_FILE, SweepConfig, run_dir, trained_checkpoint
 from lerobot_primenet.bench.evaluate import evaluate_suites
 from lerobot_primenet.common.provenance import provenance
 from lerobot_primenet.common.tables import markdown_lines
@@ -69,10 +69,12 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)  # thread count changes the last envs' returns of a batch; one, as the sweeps
     cfg = SweepConfig.load(args.config)
     bench, method = cfg.benchmark(args.benchmark), cfg.method(args.method)
-    trained = run_dir(cfg, args.benchmark, args.method, args.seed) / "trained.json"
-    if not trained.exists():
-        raise FileNotFoundError(f"{trained} does not exist: evaluate a finished run of {args.config}.")
-    checkpoint = Path(json.loads(trained.read_text())["checkpoint"])
+    run = run_dir(cfg, args.benchmark, args.method, args.seed)
+    if not (run / TRAINED_FILE).exists():
+        raise FileNotFoundError(
+            f"{run / TRAINED_FILE} does not exist: evaluate a finished run of {args.config}."
+        )
+    checkpoint = trained_checkpoint(run)
     env_cfg = bench.evaluation_env_config(method)
     frozen, frozen_s = timed_evaluation(checkpoint, env_cfg, args, frozen=True)
     base, base_s = timed_evaluation(checkpoint, env_cfg, args, frozen=False)

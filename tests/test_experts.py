@@ -89,6 +89,10 @@ def test_expert_training_smoke_resume_and_export(tmp_path):
     card = json.loads((run / "expert.json").read_text())
     assert card["eval_episodes"] == 2 and set(card["selected_from"]) == {"final", "best_snapshot"}
     assert card["steps"] in (100, 200, 300) and (run / "learning_curve.png").exists()
+    assert {"python", "torch", "mujoco", "gymnasium", "stable-baselines3"} <= card["environment"][
+        "versions"
+    ].keys()
+    assert card["environment"]["threads"] == 1 and str(tmp_path) not in json.dumps(card)
     Expert.load(run / "expert")(np.zeros(11, dtype=np.float32))
 
     # a run directory in the layout before SB3's CheckpointCallback resumes too, and moves to the new one

@@ -10,7 +10,7 @@ import pytest
 from primenet_test_utils import build_policy
 from safetensors.torch import load_file
 
-from lerobot_primenet.bench.config import run_dir
+from lerobot_primenet.bench.config import run_dir, trained_checkpoint
 from lerobot_primenet.bench.model_size import SIZES_FILE, parameter_count, update_model_sizes
 
 
@@ -58,3 +58,19 @@ def test_sizes_come_from_a_finished_run_and_outlive_its_checkpoint(state_dataset
     (tmp_path / "ckpt" / "model.safetensors").unlink()  # the checkpoint is gone, the record stays
     assert update_model_sizes(cfg) == expected
     assert json.loads((tmp_path / "sweep" / SIZES_FILE).read_text()) == expected
+
+
+def test_a_record_names_its_checkpoint_relative_to_the_run_and_older_absolute_ones_still_load(tmp_path):
+    run = tmp_path / "here/runs/bench/primenet/seed0"
+    run.mkdir(parents=True)
+    record = run / "trained.json"
+    record.write_text(json.dumps({"checkpoint": "train/checkpoints/last/pretrained_model"}))
+    assert trained_checkpoint(run) == run / "train/checkpoints/last/pretrained_model"
+    # an older record: the absolute path of another machine's run folder, read as the same place here
+    elsewhere = "/gone/machine/runs/bench/primenet/seed0/train/checkpoints/last/pretrained_model"
+    record.write_text(json.dumps({"checkpoint": elsewhere}))
+    assert trained_checkpoint(run) == run / "train/checkpoints/last/pretrained_model"
+    # an absolute path that exists on this machine is taken as it is
+    (tmp_path / "ckpt").mkdir()
+    record.write_text(json.dumps({"checkpoint": str(tmp_path / "ckpt")}))
+    assert trained_checkpoint(run) == tmp_path / "ckpt"

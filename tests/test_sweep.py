@@ -75,6 +75,16 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     )
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["n_episodes"] == 2 and len(metrics["episode_returns"]) == 2
+    # the records name the checkpoint inside the run folder and the software and machine behind them
+    trained = json.loads((run / "trained.json").read_text())
+    assert trained["checkpoint"] == "train/checkpoints/last/pretrained_model"
+    assert all(len(trained["load_average"][k]) == 3 for k in ("start", "end"))
+    for record in (trained, metrics):
+        versions = record["environment"]["versions"]
+        assert {"python", "torch", "numpy", "mujoco", "gymnasium", "lerobot"} <= versions.keys()
+        assert record["environment"]["cpu"] and record["environment"]["threads"] >= 1
+    assert trained["environment"]["threads"] == 1
+    assert str(tmp_path) not in (run / "trained.json").read_text() + (run / "metrics.json").read_text()
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}
     sweep(path, jobs=2)  # nothing left to do: finished runs are not redone
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/metrics.json")}

@@ -277,6 +277,22 @@ def run_dir(cfg: SweepConfig, bench: str, method: str, seed: int) -> Path:
     return Path(cfg.out) / "runs" / bench / method / f"seed{seed}"
 
 
+TRAINED_FILE = "trained.json"  # a run folder's record of its finished training
+
+
+def trained_checkpoint(run: Path) -> Path:
+    """The checkpoint that the run folder's ``trained.json`` names, relative to the run folder. A record
+    written with the absolute path of the machine that ran it (runs made before paths were relative) is
+    read as the same place under ``run`` where that path is not on this machine."""
+    path = Path(json.loads((run / TRAINED_FILE).read_text())["checkpoint"])
+    if not path.is_absolute():
+        return run / path
+    if path.exists() or run.name not in path.parts:
+        return path
+    inside = path.parts[len(path.parts) - path.parts[::-1].index(run.name) :]
+    return run.joinpath(*inside)
+
+
 def dataset_name(bench: Benchmark, method: Method) -> str:
     """One dataset per observation layout: the default one (``agent_pos``, no env overrides) is named
     after the benchmark, others get the keys and overrides appended."""

@@ -11,7 +11,7 @@ import json
 import math
 from pathlib import Path
 
-from .config import SweepConfig, run_dir
+from .config import TRAINED_FILE, SweepConfig, run_dir, trained_checkpoint
 
 SIZES_FILE = "model_sizes.json"
 WEIGHTS_FILE = "model.safetensors"
@@ -31,10 +31,9 @@ def parameter_count(pretrained_model: str | Path) -> int:
 
 def _finished_checkpoint(run: Path) -> Path | None:
     """The final checkpoint of a finished run (one with ``metrics.json``), None where it is not on disk."""
-    trained = run / "trained.json"
-    if not ((run / "metrics.json").exists() and trained.exists()):
+    if not ((run / "metrics.json").exists() and (run / TRAINED_FILE).exists()):
         return None
-    checkpoint = Path(json.loads(trained.read_text())["checkpoint"])
+    checkpoint = trained_checkpoint(run)
     return checkpoint if (checkpoint / WEIGHTS_FILE).is_file() else None
 
 

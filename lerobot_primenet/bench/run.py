@@ -17,9 +17,10 @@ import numpy as np
 from filelock import FileLock
 from tqdm import tqdm
 
-from ..common.provenance import current_commit
+from ..common.provenance import current_commit, environment, load_average
 from .budget import CALIBRATION_STEPS, reference_train_s, seconds_per_step, steps_for_seconds
 from .config import (
+    TRAINED_FILE,
     VALIDATION_SEED,
     Benchmark,
     Method,
@@ -27,6 +28,7 @@ from .config import (
     dataset_name,
     dataset_root,
     run_dir,
+    trained_checkpoint,
 )
 
 # EnvConfig fields whose values the config's __post_init__ derives from (or checks against) the others
@@ -273,14 +275,21 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
     out = run_dir(cfg, bench_name, method_name, seed)
     if (out / "metrics.json").exists():
         return json.loads((out / "metrics.json").read_text())
-    trained = out / "trained.json"
+    trained = out / TRAINED_FILE
     if trained.exists():
         done = json.loads(trained.read_text())
-        checkpoint, train_s = Path(done["checkpoint"]), done["train_s"]
+        checkpoint, train_s = trained_checkpoint(out), done["train_s"]
     else:
-        commit = current_commit()
+        commit, load_at_start = current_commit(), load_average()
         checkpoint, train_s = train_run(cfg, bench, method, seed, out)
-        done = {"checkpoint": str(checkpoint), "train_s": train_s, "commit": commit}
+        done = {
+            "checkpoint": checkpoint.relative_to(out).as_posix(),
+            "train_s": train_s,
+            "commit": commit,
+            # the training subprocess runs with OMP_NUM_THREADS=1
+            "environment": environment(threads=1),
+            "load_average": {"start": load_at_start, "end": load_average()},
+        }
         if method.budget != "steps":  # where training ended (a "converged" run: where it stopped)
             done["steps"] = trained_steps(out)
         trained.write_text(json.dumps(done, indent=2))
@@ -328,6 +337,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
             for e in sorted(evaluations, key=lambda e: e["step"])
         ],
         **training_record(out, method),
+        "environment": environment(),  # of the evaluation; trained.json holds the training's
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics

@@ -1,12 +1,30 @@
-"""Where a committed result came from: the command, the git commit and the date."""
+"""Where a committed result came from: the command, the git commit and the date, and the software and
+machine that decide a run's numbers."""
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
+import os
+import platform
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+# The distributions whose versions decide a run's numbers (simulator dynamics, kernels, the trainer);
+# each is recorded where it is installed.
+RECORDED_DISTRIBUTIONS = (
+    "torch",
+    "numpy",
+    "mujoco",
+    "gymnasium",
+    "lerobot",
+    "highway-env",
+    "stable-baselines3",
+    "sbx-rl",
+    "jax",
+)
 
 
 def provenance(command: str, argv: list[str] | None = None) -> dict:
@@ -18,6 +36,51 @@ def provenance(command: str, argv: list[str] | None = None) -> dict:
         "commit": current_commit(),
         "date": time.strftime("%Y-%m-%d"),
     }
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what :mod:`platform` knows)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def environment(threads: int | None = None) -> dict:
+    """The software versions (:data:`RECORDED_DISTRIBUTIONS` that are installed, and Python) and the machine
+    (CPU model, cores this process may use, the thread count the work ran with: ``threads``, else torch's
+    intra-op threads here) behind a run's numbers."""
+    versions = {"python": platform.python_version()}
+    for name in RECORDED_DISTRIBUTIONS:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    if threads is None:
+        import torch
+
+        threads = torch.get_num_threads()
+    return {
+        "versions": versions,
+        "cpu": cpu_model(),
+        "cores_available": len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else os.cpu_count(),
+        "threads": threads,
+        "platform": platform.platform(),
+    }
+
+
+def load_average() -> list[float] | None:
+    """The machine's 1, 5 and 15-minute load averages (None where the OS has none): how much else was
+    running beside a timed run."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
 
 
 # Files the project's scripts generate from run results: a change to them alone does not change the code a

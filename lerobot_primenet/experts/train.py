@@ -44,6 +44,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from torch import nn
 from tqdm import tqdm
 
+from ..common.provenance import environment
 from .expert import Expert, export_sb3_actor
 
 SHIPPED = Path(__file__).parent / "shipped"
@@ -472,8 +473,10 @@ def train(args: ExpertArgs) -> Path:
             name: {"steps": int(candidates[name].card["steps"]), "eval_return_mean": round(m, 1)}
             for name, (m, _) in scores.items()
         },
-        "hyperparameters": {**asdict(args), "run_dir": str(run_dir)},
+        # the run folder by name: the card is shipped, the path was the training machine's
+        "hyperparameters": {**asdict(args), "run_dir": run_dir.name},
         "stable_baselines3": __import__("stable_baselines3").__version__,
+        "environment": environment(threads=args.torch_threads),
     }
     shipped_name = args.env if args.algo == "sac" and not args.env_kwargs else f"{args.env}-{args.algo}"
     stems = [run_dir / "expert"] + ([SHIPPED / shipped_name] if args.ship else [])
