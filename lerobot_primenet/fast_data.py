@@ -126,7 +126,7 @@ class InMemoryWindows:
                 out[key] = self._values(key, torch.maximum(start, torch.minimum(end - 1, query)))
             else:
                 out[key] = self._values(key, indices)
-        out["task"] = [self.tasks[int(i)] for i in out["task_index"]]
+        out["task"] = [self.tasks[i] for i in out["task_index"].tolist()]
         return out
 
     def sample(self, batch_size: int, generator: torch.Generator) -> dict:

@@ -55,7 +55,7 @@ from safetensors.torch import load_file, save_file
 
 from .early_stopping import EarlyStopping, EarlyStoppingConfig, ready_for_validation, validation_loss
 from .fast_data import EpochSampler, InMemoryWindows
-from .training import open_training_dataset, optimization_steps
+from .training import match_saved_kernels, open_training_dataset, optimization_steps
 
 # files fast_train adds to a checkpoint's training_state/: the batch sampler's state, and the wall time so far
 FAST_TRAIN_STATE = "fast_train_state.json"
@@ -111,6 +111,7 @@ def train_fast(cfg: FastTrainConfig) -> dict:
     done, rows, earlier_s = 0, [], 0.0
     stopping = EarlyStopping(early.patience, early.min_delta)
     if cfg.resume:
+        match_saved_kernels(optimizer, cfg.checkpoint_path / TRAINING_STATE_DIR)
         done, optimizer, scheduler = load_training_state(cfg.checkpoint_path, optimizer, scheduler)
         earlier_s, saved_stopping = load_fast_train_state(cfg.checkpoint_path / TRAINING_STATE_DIR, sampler)
         if saved_stopping is not None:

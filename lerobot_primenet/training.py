@@ -9,14 +9,18 @@ preset's gradient-norm clipping, the scheduler step.
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import torch
 from lerobot.datasets import LeRobotDataset
 from lerobot.datasets.factory import resolve_delta_timestamps
+from lerobot.utils.constants import OPTIMIZER_PARAM_GROUPS
 from tqdm import trange
 
+from .common.processor_history import PrimeNetObservationCheckProcessorStep
 from .fast_data import EpochSampler, InMemoryWindows
 
 
@@ -48,10 +52,12 @@ def optimization_steps(
 
     ``clip``: the gradient-norm bound (0 or None = none). ``final`` is true at ``last`` or when a
     loss-driven schedule (plateau decay) has finished: its rate reached 0, so the run ends early."""
+    use_multi_tensor_kernels(optimizer)
+    preprocess = without_redundant_checks(preprocessor)
     policy.train()
     progress = trange(first, last + 1, desc=desc, mininterval=5, initial=first - 1, total=last)
     for step in progress:
-        loss, info = policy.forward(preprocessor(windows.batch(sampler.next_indices())))
+        loss, info = policy.forward(preprocess(windows.batch(sampler.next_indices())))
         optimizer.zero_grad()
         loss.backward()
         if clip:
@@ -66,6 +72,43 @@ def optimization_steps(
         if final:
             break
     policy.eval()
+
+
+def use_multi_tensor_kernels(optimizer: torch.optim.Optimizer) -> None:
+    """Let torch's optimizers update all parameters of a group in one multi-tensor ("foreach") call
+    where the preset left the choice to torch: its CPU default is one call per parameter, which costs
+    more than the update itself on the benchmarks' small networks. The arithmetic is the same (same
+    weights, bit for bit). Set on every run, so a checkpoint saved before it resumes with it too."""
+    for group in optimizer.param_groups:
+        if group.get("foreach") is None and not group.get("fused") and "foreach" in optimizer.defaults:
+            group["foreach"] = True
+
+
+def match_saved_kernels(optimizer: torch.optim.Optimizer, training_state_dir: Path) -> None:
+    """Give the optimizer's param groups the kernel choice (``foreach``) of the state saved in
+    ``training_state_dir``, before LeRobot's loader reads it into them: the loader requires every saved
+    value to have the type the optimizer has, and checkpoints hold either torch's default (None) or the
+    multi-tensor choice (True) of :func:`use_multi_tensor_kernels`."""
+    saved_path = training_state_dir / OPTIMIZER_PARAM_GROUPS
+    if not saved_path.is_file():
+        return
+    for group, saved in zip(optimizer.param_groups, json.loads(saved_path.read_text()), strict=False):
+        if "foreach" in saved and "foreach" in group:
+            group["foreach"] = saved["foreach"]
+
+
+def without_redundant_checks(preprocessor):
+    """The training view of a policy's preprocessor: the same steps less the plugin's non-finite
+    observation check, which :class:`~lerobot_primenet.fast_data.InMemoryWindows` already made on the whole
+    dataset when it loaded it (the saved preprocessor, used at evaluation, keeps it)."""
+    steps = [
+        s
+        for s in getattr(preprocessor, "steps", [])
+        if not isinstance(s, PrimeNetObservationCheckProcessorStep)
+    ]
+    if not hasattr(preprocessor, "steps") or len(steps) == len(preprocessor.steps):
+        return preprocessor
+    return replace(preprocessor, steps=steps)
 
 
 def train_policy(
