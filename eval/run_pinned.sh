@@ -25,6 +25,8 @@ out=$repo/$("$python" -c 'import json, sys; print(json.load(open(sys.argv[1]))["
 # The runs read `compare_with`'s results (an equal-compute budget's reference runs) from COMMIT's copy
 "$python" "$repo/eval/check_pinned_reference.py" "$src" "$repo" "$config"
 cd "$src"
+# no Flax in diffusers (it imports JAX and Flax wherever installed; no run uses them): seconds per start-up
+export USE_FLAX=${USE_FLAX:-0}
 # the runs themselves (xargs' children) carry the affinity; the listing step needs none
 pin=()
 if [ -n "${CPUS:-}" ]; then

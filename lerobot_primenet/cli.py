@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.metadata
+import os
 import sys
 from typing import NamedTuple, NoReturn
 
@@ -108,6 +109,9 @@ def stop(script: str, extra: str, missing: str) -> NoReturn:
 def run(name: str):
     """Run the script ``name`` of :data:`SCRIPTS` once its extra is there."""
     script = SCRIPTS[name]
+    # LeRobot's policy factory imports diffusers, which imports JAX and Flax wherever they are installed
+    # (beside sbx); no script uses diffusers' Flax models, and they cost seconds of every start-up.
+    os.environ.setdefault("USE_FLAX", "0")
     if script.extra is not None and (missing := missing_distributions(script.extra)):
         stop(name, script.extra, ", ".join(missing))
     try:

@@ -80,6 +80,17 @@ def _record_benchmark(bench: Benchmark, method: Method, root: Path, frames: int,
     tmp.rename(root)
 
 
+# What every process of a run gets: one torch thread (a run is one core), no Hub, and no Flax in
+# diffusers (LeRobot's policy factory imports diffusers, which imports JAX and Flax wherever they are
+# installed, e.g. beside sbx; no benchmark uses them, and they cost seconds of every start-up).
+RUN_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1", "USE_FLAX": "0"}
+
+
+def run_environment() -> dict[str, str]:
+    """This process's environment with :data:`RUN_ENVIRONMENT` on top, for a run's subprocesses."""
+    return {**os.environ, **RUN_ENVIRONMENT}
+
+
 def run_command(
     cfg_path: str | Path, bench: str, method: str, seed: int, out: str | Path | None = None
 ) -> list[str]:
@@ -145,7 +156,7 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
             check=True,
             stdout=log,
             stderr=subprocess.STDOUT,
-            env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
+            env=run_environment(),
         )
     if cfg.eval_points == 1 or method.budget == "converged":  # else kept until evaluated
         prune_checkpoints(out / "train/checkpoints")
@@ -195,7 +206,7 @@ def time_steps(
         command,
         capture_output=True,
         text=True,
-        env={**os.environ, "OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"},
+        env=run_environment(),
     )
     if done.returncode != 0:
         shutil.rmtree(timing, ignore_errors=True)

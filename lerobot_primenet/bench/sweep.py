@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from .config import SweepConfig, dataset_name, run_dir
 from .report import aggregate
-from .run import prepare_dataset, run_command, run_one
+from .run import prepare_dataset, run_command, run_environment, run_one
 
 
 def missing_runs(cfg: SweepConfig) -> list[tuple[str, str, int]]:
@@ -63,7 +63,9 @@ def sweep(cfg_path: str | Path, jobs: int | None = None, out: str | Path | None 
     with tqdm(total=len(todo), desc=f"sweep ({workers} parallel)", unit="run") as progress:
 
         def launch(run):
-            result = subprocess.run(run_command(cfg_path, *run, out=out), capture_output=True, text=True)
+            result = subprocess.run(
+                run_command(cfg_path, *run, out=out), capture_output=True, text=True, env=run_environment()
+            )
             if result.returncode != 0:
                 failed.append(
                     f"{'/'.join(map(str, run))}: see {run_dir(cfg, *run) / 'run.log'}\n{result.stderr[-1500:]}"
