@@ -93,8 +93,11 @@ def parse_raw(path: Path, rate: int) -> dict[str, dict]:
     ``process PID:"command"`` frame per process above it (the innermost names the sampled process);
     samples of a parent waiting in ``subprocess`` and of other threads are left out."""
     per_process: dict[str, Counter] = {}
-    for line in path.read_text().splitlines():
-        stack_text, _, count = line.rpartition(" ")
+    # one sample line per stack, ending with its count; a process started with ``python -c "<script>"``
+    # has the script's newlines in its frame, so lines are joined until one ends with a count
+    records = re.findall(r"(.*?) (\d+)$", path.read_text(), flags=re.S | re.M)
+    for stack_text, count in records:
+        stack_text = stack_text.lstrip("\n")
         frames = [f.strip() for f in stack_text.split(";")]
         processes = [f for f in frames if f.startswith("process ")]
         stack = [f for f in frames if not f.startswith("process ")]
@@ -210,6 +213,10 @@ class ProfileArgs:
     epochs: int = 100  # the protocol's 1000 epochs shortened (313 steps each; a multiple of 10)
     queues: int = 1  # runs at once (1: alone; 2: beside a second identical run, the next seed)
     rate: int = 50  # py-spy samples per second per process
+    core: int = 0  # the first run's core (run k gets core + k); two profiles started together take 0 and 1
+    # the profile's name after the commit (default "<queues>q"), e.g. "beside_088e973" for a profile made
+    # while another commit's profile ran on the other core
+    label: str = ""
     work: str = "outputs/run_profile"  # run folders and raw profiles (not committed)
     out: str = "eval/results/run_profile"  # the committed tables
 
@@ -219,7 +226,8 @@ def main(argv: list[str] | None = None) -> None:
     python = sys.executable
     short, src = worktree(args.commit)
     work = (REPO / args.work / short).resolve()
-    run_out = work / f"{args.queues}q"
+    label = args.label or f"{args.queues}q"
+    run_out = work / label
     shutil.rmtree(run_out, ignore_errors=True)
     datasets = work / "datasets"
     seeds = list(range(args.queues))
@@ -253,7 +261,7 @@ def main(argv: list[str] | None = None) -> None:
         ]
         spy += ["--format", "raw", "-o", str(raw), "--", *command]
         log = open(run_out / f"sweep_seed{k}.log", "w")
-        pin = ["taskset", "-c", str(k % (os.cpu_count() or 1))]
+        pin = ["taskset", "-c", str((args.core + k) % (os.cpu_count() or 1))]
         processes.append(
             (
                 raw,
@@ -289,24 +297,27 @@ def main(argv: list[str] | None = None) -> None:
                 "phases_s": dict(sorted(phases.items(), key=lambda kv: -kv[1])),
             }
         )
-    write_profile(Path(args.out), short, args, rows, load_start, load_end)
+    write_profile(Path(args.out), short, label, args, rows, load_start, load_end)
 
 
-def write_profile(out: Path, short: str, args: ProfileArgs, rows: list[dict], load_start, load_end) -> None:
-    """``run_profile_<commit>_<queues>q.md/.json``: per run, wall time, loop rate and seconds per phase."""
+def write_profile(
+    out: Path, short: str, label: str, args: ProfileArgs, rows: list[dict], load_start, load_end
+) -> None:
+    """``run_profile_<commit>_<label>.md/.json``: per run, wall time, loop rate and seconds per phase."""
     meta = provenance("python eval/profile_run.py")
-    meta.update(profiled_commit=short, queues=args.queues, epochs=args.epochs, load_start=load_start)
+    meta.update(profiled_commit=short, label=label, queues=args.queues, epochs=args.epochs)
+    meta["load_start"] = load_start
     meta["load_end"] = load_end
     phases = list(dict.fromkeys(p for row in rows for p in row["phases_s"]))
     lines = [
-        f"# Run profile: Hopper PrimeNet, {args.epochs} epochs, commit {short}, {args.queues} queue(s)",
+        f"# Run profile: Hopper PrimeNet, {args.epochs} epochs, commit {short}, {label}",
         "",
         f"Load average (1/5/15 min) at start {load_start}, at end {load_end}.",
         "",
         "| | " + " | ".join(f"seed {r['seed']}" for r in rows) + " |",
         "|---|" + "---|" * len(rows),
     ]
-    for key, label in [
+    for key, row_name in [
         ("wall_s", "wall s (whole run)"),
         ("steps", "steps"),
         ("loop_steps_per_s", "training loop steps/s (its log)"),
@@ -314,13 +325,13 @@ def write_profile(out: Path, short: str, args: ProfileArgs, rows: list[dict], lo
         ("train_s", "train_s (trained.json)"),
         ("eval_s", "eval_s (metrics.json)"),
     ]:
-        lines.append(f"| {label} | " + " | ".join(f"{r[key]:.4g}" for r in rows) + " |")
+        lines.append(f"| {row_name} | " + " | ".join(f"{r[key]:.4g}" for r in rows) + " |")
     for phase in phases:
         lines.append(
             f"| {phase} s | " + " | ".join(f"{r['phases_s'].get(phase, 0):.1f}" for r in rows) + " |"
         )
     out.mkdir(parents=True, exist_ok=True)
-    name = f"run_profile_{short}_{args.queues}q"
+    name = f"run_profile_{short}_{label}"
     text = "\n".join(lines) + f"\n\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     (out / f"{name}.md").write_text(text)
     (out / f"{name}.json").write_text(json.dumps({**meta, "runs": rows}, indent=2))
