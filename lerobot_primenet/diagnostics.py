@@ -14,7 +14,8 @@ Three measurements (PrimeNet paper, appendix F; FCA; PALR):
   (driving) also the paper's metric: the fraction of moving (speed > 0) and accelerating (accel > 0)
   samples whose action turns to stop/brake (accel <= 0) under do(x) (paper: 66% vanilla BC, 28% PrimeNet).
 * **do(zeta)** (PrimeNet with ``zeta_source=output``) -- replace each sample's priming variable by another
-  sample's and report |change of the action| / |change of zeta|: how strongly f follows its prime.
+  sample's and report |change of the final action| / |change of zeta|: how strongly f follows its prime
+  (1 for residual priming whose correction ignores zeta; 0 for an f that ignores it).
 * **previous-action probe** -- ridge regression from the policy's history embedding to a_{t-1}, R^2 on
   held-out samples (what FCA and PALR try to remove), beside the R^2 of a_{t-1} from a_t alone. The
   embedding is the output of ``policy.history_embedding_module()`` for the plugin's policies, or of
@@ -131,7 +132,9 @@ def capture_embedding(policy, preprocessor, module, windows: dict) -> Tensor:
 
 @torch.no_grad()
 def do_zeta_effect(policy, preprocessor, windows: dict, seed: int) -> float | None:
-    """PrimeNet only: |f(x, zeta') - f(x, zeta)| / |zeta' - zeta| with zeta' another sample's prime."""
+    """PrimeNet with an action-valued prime (``zeta_source="output"``) only:
+    |a(x, zeta') - a(x, zeta)| / |zeta' - zeta|, with zeta' another sample's prime and a the final action
+    (every variant's: through the activation, and for residual priming zeta' + f(x, zeta'))."""
     model = getattr(policy, "model", None)
     if policy.config.type != "primenet" or policy.config.zeta_source != "output":
         return None
@@ -140,7 +143,7 @@ def do_zeta_effect(policy, preprocessor, windows: dict, seed: int) -> float | No
     history, key = policy.split_batch(preprocessor({k: windows[k] for k in keys}))
     action, _, zeta = model(history, key)
     permutation = torch.randperm(zeta.shape[0], generator=torch.Generator().manual_seed(seed))
-    swapped, _ = model.main(key if policy.config.main_input == "key" else history, zeta[permutation])
+    swapped = model.final_action(history, key, zeta[permutation])
     return float((swapped - action).norm(dim=-1).mean() / (zeta[permutation] - zeta).norm(dim=-1).mean())
 
 
@@ -195,14 +198,17 @@ def run_diagnostics(
     return report
 
 
-def load_checkpoint(path: str | Path):
-    """Policy + processors of any LeRobot checkpoint (plugin policies are registered by the import)."""
+def load_checkpoint(path: str | Path, overrides: dict | None = None):
+    """Policy + processors of any LeRobot checkpoint (plugin policies are registered by the import);
+    ``overrides`` change config fields as ``--policy.<field>=<value>`` would (e.g. ``{"inference":
+    "priming"}``), checked by the config class."""
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies import get_policy_class, make_pre_post_processors
 
     import lerobot_primenet  # noqa: F401
 
-    config = PreTrainedConfig.from_pretrained(path)
+    flags = [f"--{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in (overrides or {}).items()]
+    config = PreTrainedConfig.from_pretrained(path, cli_overrides=flags)
     config.device = "cpu"
     policy = get_policy_class(config.type).from_pretrained(path, config=config)
     preprocessor, postprocessor = make_pre_post_processors(

@@ -21,6 +21,12 @@ OPTIONS = [
     {"loss": "l1"},
     {"hidden_dims": [64, 32, 16]},
     {"n_obs_steps": 1},
+    {"share_encoder": True},
+    {"share_encoder": True, "key_input": "last_k_frames", "key_frames": 2, "n_obs_steps": 3},
+    {"zeta_activation": "relu"},
+    {"residual": True},
+    {"residual": True, "fusion": "late", "stop_gradient": False},
+    {"inference": "priming"},
 ]
 
 

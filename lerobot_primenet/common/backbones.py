@@ -206,6 +206,25 @@ class PolicyNetwork(nn.Module):
         if fusion_dim and fusion_stage == "output":
             self.output_fusion = nn.Linear(action_dim + fusion_dim, action_dim)
 
+    def trunk_features(
+        self, frames: dict[str, Tensor], fusion_input: Tensor | None = None
+    ) -> tuple[Tensor, list[Tensor]]:
+        """The head's input before any late or output fusion (the trunk's last features, or the encoder's
+        output without a trunk) and every hidden activation. ``fusion_input`` is used here only by the
+        early and middle stages."""
+        x = self.encoder(frames, fusion_input if self.fusion_stage == "early" else None)
+        if fusion_input is not None and self.fusion_stage == "middle":
+            x = torch.cat([x, fusion_input], dim=-1)
+        hiddens = []
+        for layer in self.trunk:
+            x = layer(x)
+            hiddens.append(x)
+        return x, hiddens
+
+    def final_layer(self) -> nn.Linear:
+        """The layer that outputs the action: ``output_fusion`` for the output stage, else the head."""
+        return self.output_fusion if hasattr(self, "output_fusion") else self.head
+
     def forward(
         self, frames: dict[str, Tensor], fusion_input: Tensor | None = None
     ) -> tuple[Tensor, list[Tensor]]:
@@ -214,13 +233,7 @@ class PolicyNetwork(nn.Module):
                 f"This network was built with fusion_dim={self.fusion_dim}; "
                 f"fusion_input {'is missing' if fusion_input is None else 'was not expected'}."
             )
-        x = self.encoder(frames, fusion_input if self.fusion_stage == "early" else None)
-        if fusion_input is not None and self.fusion_stage == "middle":
-            x = torch.cat([x, fusion_input], dim=-1)
-        hiddens = []
-        for layer in self.trunk:
-            x = layer(x)
-            hiddens.append(x)
+        x, hiddens = self.trunk_features(frames, fusion_input)
         if fusion_input is not None and self.fusion_stage == "late":
             x = torch.cat([x, fusion_input], dim=-1)
         out = self.head(x)

@@ -26,6 +26,10 @@ MODULE_INPUT_CHOICES = ("key", "history")
 FUSION_CHOICES = ("auto", "output", "late", "middle", "early")
 ZETA_CHOICES = ("output", "early_feature", "late_feature")
 TRAINING_MODE_CHOICES = ("joint", "two_stage")
+ZETA_ACTIVATION_CHOICES = ("none", "relu")
+INFERENCE_CHOICES = ("main", "priming")
+# fusion stages that leave the shared encoder and trunk free of zeta (`share_encoder`)
+SHARED_ENCODER_FUSIONS = ("auto", "late", "output")
 
 
 @PreTrainedConfig.register_subclass("primenet")
@@ -67,6 +71,40 @@ class PrimeNetConfig(HistoryBCConfig):
     # coarse estimate (the paper's default; "w/o stop-gradient" is an ablation).
     stop_gradient: bool = True
 
+    # --- The authors' released code (AlvinWen428/fighting-fire-with-fire, nico/models/resnet_primenet.py) --
+    # That file (the NICO image-classification experiment; the CARLA and MuJoCo code was not released)
+    # builds PrimeNet from one `feature_extractor` applied to the key input and to the full input, a
+    # `coarse_classifier` (the prime) and a `refine_classifier` on [features(x), relu(prime)], with no
+    # detach. The three options below select each of those choices; `primenet_authors_code` in
+    # configs/methods selects all three (with stop_gradient=false and fusion="late").
+    #
+    # One encoder and trunk for g and f: g is its own linear head on the shared trunk's features of the
+    # key input; f's head reads the same trunk's features of the history (with zeta, late or output
+    # fusion only: the trunk must not need zeta). The shared encoder is built for the n_obs_steps-frame
+    # stack, so the key frames go through it padded to the stack length by repeating the oldest key frame
+    # at the front (the default key input, x_t alone, becomes x_t repeated: a stationary history, the
+    # same padding LeRobotDataset gives an episode's first frame).
+    share_encoder: bool = False
+    # What zeta passes through before it enters f: "none" (the paper's equations) or "relu" (the
+    # released code's `condition_activation` default). g's own loss is on the prime before it.
+    zeta_activation: str = "none"
+
+    # --- Residual priming (beyond the paper) -------------------------------------------------------
+    # The final action is zeta + f(x, zeta), f's last layer initialised to zero: the prime is the answer
+    # until the history earns a correction, so f cannot ignore zeta. Needs zeta_source="output"; with
+    # stop_gradient the added zeta is detached too, so only g's own loss trains g. Unlike RAP (Chuang et
+    # al., 2022; the `rap` policy), whose history module predicts the change from the *previous* action
+    # a_{t-1} as an auxiliary target and hands its features to a single-frame policy, here the history
+    # network's output is a correction to a *single-frame estimate of the current action* and it is the
+    # policy's output itself: no previous action is a target or an input.
+    residual: bool = False
+
+    # --- Inference -------------------------------------------------------------------------------
+    # Which module acts: "main" = f(x, zeta) (PrimeNet); "priming" = g(k(x)) alone, from the same
+    # checkpoint (e.g. `lerobot-eval --policy.path=CKPT --policy.inference=priming`), to read how much
+    # of PrimeNet's score its prime already has.
+    inference: str = "main"
+
     # --- Training --------------------------------------------------------------------------------
     # "joint" trains g and f together end to end (the paper); "two_stage" first trains only g for
     # `two_stage_priming_steps` optimisation steps, then freezes g and trains only f ("w/o end-to-end").
@@ -91,6 +129,15 @@ class PrimeNetConfig(HistoryBCConfig):
         check_choice("fusion", self.fusion, FUSION_CHOICES)
         check_choice("zeta_source", self.zeta_source, ZETA_CHOICES)
         check_choice("training_mode", self.training_mode, TRAINING_MODE_CHOICES)
+        check_choice("zeta_activation", self.zeta_activation, ZETA_ACTIVATION_CHOICES)
+        check_choice("inference", self.inference, INFERENCE_CHOICES)
+        if self.residual and self.zeta_source != "output":
+            raise ValueError(
+                f"`residual=true` adds zeta to the action, so zeta must be an action: zeta_source='output', "
+                f"got {self.zeta_source!r}."
+            )
+        if self.share_encoder:
+            self._check_shared_encoder()
         if self.zeta_source == "early_feature" and len(self.hidden_dims) < 2:
             raise ValueError(
                 "`zeta_source='early_feature'` needs at least two hidden layers in `hidden_dims`."
@@ -99,3 +146,21 @@ class PrimeNetConfig(HistoryBCConfig):
             raise ValueError(f"`priming_loss_weight` must be >= 0, got {self.priming_loss_weight}.")
         if self.two_stage_priming_steps < 0:
             raise ValueError(f"`two_stage_priming_steps` must be >= 0, got {self.two_stage_priming_steps}.")
+
+    def _check_shared_encoder(self) -> None:
+        """`share_encoder` puts g on f's encoder and trunk: g must see the key input, f the history, zeta
+        be g's action, and zeta join after the trunk."""
+        wrong = {
+            "priming_input": (self.priming_input, "key"),
+            "main_input": (self.main_input, "history"),
+            "zeta_source": (self.zeta_source, "output"),
+            "training_mode": (self.training_mode, "joint"),
+        }
+        for name, (value, needed) in wrong.items():
+            if value != needed:
+                raise ValueError(f"`share_encoder=true` needs {name}={needed!r}, got {value!r}.")
+        if self.fusion not in SHARED_ENCODER_FUSIONS:
+            raise ValueError(
+                f"`share_encoder=true` needs zeta to join after the shared trunk: fusion in "
+                f"{list(SHARED_ENCODER_FUSIONS)}, got {self.fusion!r}."
+            )
