@@ -56,7 +56,8 @@ def test_sweep_runs_tabulates_and_resumes(tmp_path, monkeypatch):
     path.write_text(json.dumps(config))
     sweep_runs_in_process(monkeypatch)
     table = sweep(path, jobs=2)
-    assert set(table["hopper_po"]) == {"bc", "primenet_middle", "dagger"}
+    # a PrimeNet-family run is also scored acting with its priming module alone
+    assert set(table["hopper_po"]) == {"bc", "primenet_middle", "primenet_middle, g alone", "dagger"}
     dagger_log = json.loads(
         (tmp_path / "bench/runs/hopper_po/dagger/seed0/train/dagger_log.json").read_text()
     )

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-from dataclasses import asdict
 from pathlib import Path
 
 import pytest
@@ -89,4 +88,4 @@ def test_committed_table_regenerates_from_its_run_files(path, tmp_path, monkeypa
     ours, theirs = (json.loads((d / "results.json").read_text()) for d in (out, committed))
     ours["config"]["out"] = theirs["config"]["out"]
     assert ours["results"] == theirs["results"]
-    assert ours["config"] == theirs["config"] == json.loads(json.dumps(asdict(SweepConfig.load(path))))
+    assert ours["config"] == theirs["config"] == json.loads(json.dumps(SweepConfig.load(path).record()))

@@ -19,7 +19,7 @@ sweep of stock policies is read beside the plugin's methods.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -205,6 +205,10 @@ def row_name(rows: dict, method: str) -> str | None:
     return next((name for name in rows if name.startswith(f"{method} (")), None)
 
 
+# SweepConfig fields added after sweeps were committed, recorded only where a sweep sets them
+RECORDED_IF_SET = {"mechanism_windows": 0}
+
+
 @dataclass
 class SweepConfig:
     benchmarks: list[Benchmark]
@@ -227,6 +231,10 @@ class SweepConfig:
     # last three evaluation steps"). Fast-train checkpoints are then written at each evaluation point.
     eval_points: int = 1
     score_last: int = 1
+    # demonstration windows of the mechanism curves (0: none): at every checkpoint a fast-train run
+    # saves, the copycat diagnostics (do(x), do(zeta) for PrimeNet, the a(t-1) probe) on the same windows
+    # of the benchmark's demonstrations, in the run's mechanism.json
+    mechanism_windows: int = 0
 
     def __post_init__(self) -> None:
         methods = {m.name for m in self.methods}
@@ -236,6 +244,8 @@ class SweepConfig:
                 raise ValueError(
                     f"Benchmark {bench.name}: method_overrides name unknown methods {sorted(unknown)}."
                 )
+        if self.mechanism_windows < 0:
+            raise ValueError(f"mechanism_windows must be >= 0, got {self.mechanism_windows}.")
         if not 1 <= self.score_last <= self.eval_points:
             raise ValueError(
                 f"score_last must be between 1 and eval_points={self.eval_points}, got {self.score_last}."
@@ -254,6 +264,15 @@ class SweepConfig:
         if raw.get("compare_with") is not None:
             raw["compare_with"] = Reference(**raw["compare_with"])
         return cls(**raw)
+
+    def record(self) -> dict:
+        """The sweep as its results.json keeps it: every field, except the :data:`RECORDED_IF_SET` ones at
+        their defaults (so the record of a sweep made before such a field existed stays the same)."""
+        record = asdict(self)
+        for name, default in RECORDED_IF_SET.items():
+            if record[name] == default:
+                del record[name]
+        return record
 
     def benchmark(self, name: str) -> Benchmark:
         return _named(self.benchmarks, name, "benchmark")

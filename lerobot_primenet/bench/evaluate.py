@@ -80,13 +80,15 @@ def evaluate_suites(
     batch_size: int,
     seed: int,
     suites: list[str] | None = None,
+    overrides: dict | None = None,
 ) -> dict:
     """:func:`evaluate_checkpoint` in every evaluation suite of the env type's task (driving: each traffic
-    level, NoCrash-style, on the same seeded routes), ``suites`` of them if given, keyed by suite name.
+    level, NoCrash-style, on the same seeded routes), ``suites`` of them if given, keyed by suite name;
+    ``overrides``: policy config fields changed at loading (e.g. PrimeNet's ``inference``).
 
     ``env_cfg`` is first put in the observation layout the policy was trained on (driving: grayscale or
     3-channel frames, a blank state or none, read from its input features)."""
-    loaded = load_checkpoint(checkpoint)
+    loaded = load_checkpoint(checkpoint, overrides)
     task = get_task(env_cfg)
     available = task.evaluation_suites(task.for_policy(env_cfg, loaded[0].config))
     unknown = set(suites or []) - set(available)
@@ -108,11 +110,12 @@ def evaluate_point(
     batch_size: int,
     seed: int,
     suites: list[str],
+    overrides: dict | None = None,
 ) -> dict:
     """One evaluation of a sweep's run: :func:`evaluate_checkpoint`'s result where the env type has one
     suite; otherwise the mean return and success over ``suites`` with each suite's result under
     ``"levels"`` (driving: the traffic levels)."""
-    results = evaluate_suites(checkpoint, env_cfg, n_episodes, batch_size, seed, suites)
+    results = evaluate_suites(checkpoint, env_cfg, n_episodes, batch_size, seed, suites, overrides)
     if len(results) == 1 and "" in results:
         return results[""]
     return {

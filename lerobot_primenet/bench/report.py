@@ -51,42 +51,22 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
                 extra["final_losses"] = losses
             if method.budget != "steps":  # its steps came from a time budget or a stopping rule
                 extra["steps_trained"] = [int(m["step"]) for m in metrics]
-            if per_suite(bench):
-                table.setdefault(bench.name, {})[method.name] = {**suite_entry(bench, metrics), **extra}
-                continue
-            returns = np.array([m["avg_return"] for m in metrics])
-            std = seed_std(returns)
-            entry = {
-                "seeds": len(metrics),
-                "seed_values": [m.get("seed") for m in metrics],
-                **_commits(metrics),
-                "returns": returns.tolist(),
-                "return_mean": float(returns.mean()),
-                "return_std": std,
-                "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
-                "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+            table.setdefault(bench.name, {})[method.name] = {
+                **method_entry(bench, metrics, reference),
                 **extra,
             }
-            if reference:
-                entry["expert_return"] = reference
-                entry["normalized_mean"] = float(returns.mean() / reference)
-                entry["normalized_std"] = None if std is None else std / reference
-            if any("curve" in m for m in metrics):
-                entry["curves"] = {str(m.get("seed")): m["curve"] for m in metrics if "curve" in m}
-            if any("validation_curve" in m for m in metrics):
-                entry["validation_curves"] = {
-                    str(m.get("seed")): {"best_step": m["best_step"], "curve": m["validation_curve"]}
-                    for m in metrics
-                    if "validation_curve" in m
-                }
-            table.setdefault(bench.name, {})[method.name] = entry
+            primed = [alone for alone in map(priming_alone_metrics, metrics) if alone is not None]
+            if primed:  # the same checkpoints acting with PrimeNet's g alone: a row of its own
+                table[bench.name][priming_row(method.name)] = method_entry(bench, primed, reference)
     for bench_name, rows in reference_rows(cfg).items():
         if bench_name in table:  # beside this sweep's own runs only; "Not run yet" stays true
             table[bench_name].update(rows)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = provenance(f"python -m lerobot_primenet.bench.sweep --config={cfg_path}", [])
-    (out / "results.json").write_text(json.dumps({**meta, "config": asdict(cfg), "results": table}, indent=2))
+    (out / "results.json").write_text(
+        json.dumps({**meta, "config": cfg.record(), "results": table}, indent=2)
+    )
     (out / "table.md").write_text(
         render_table(cfg, table) + f"\n`{meta['command']}` at commit {meta['commit']}, {meta['date']}\n"
     )
@@ -99,7 +79,61 @@ def aggregate(cfg: SweepConfig, cfg_path: str | Path | None = None) -> dict:
         plot_curves(table, out / "curves.png")
     if any("validation_curves" in e for rows in table.values() for e in rows.values()):
         plot_validation_curves(table, out / "validation_loss.png")
+    if any("mechanism_curves" in e for rows in table.values() for e in rows.values()):
+        plot_mechanism_curves(table, out / "mechanism.png")
     return table
+
+
+def method_entry(bench: Benchmark, metrics: list[dict], reference: float | None) -> dict:
+    """One row of a benchmark's table from its runs' metrics: mean ± std over seeds (per evaluation
+    suite where the env type has them), normalised by the demonstrator's return ``reference``, with the
+    learning, validation and mechanism curves the runs have."""
+    if per_suite(bench):
+        entry = suite_entry(bench, metrics)
+    else:
+        returns = np.array([m["avg_return"] for m in metrics])
+        std = seed_std(returns)
+        entry = {
+            "seeds": len(metrics),
+            "seed_values": [m.get("seed") for m in metrics],
+            **_commits(metrics),
+            "returns": returns.tolist(),
+            "return_mean": float(returns.mean()),
+            "return_std": std,
+            "success_mean": float(np.mean([m["pc_success"] for m in metrics])),
+            "train_s_mean": float(np.mean([m["train_s"] for m in metrics])),
+        }
+        if reference:
+            entry["expert_return"] = reference
+            entry["normalized_mean"] = float(returns.mean() / reference)
+            entry["normalized_std"] = None if std is None else std / reference
+        if any("curve" in m for m in metrics):
+            entry["curves"] = {str(m.get("seed")): m["curve"] for m in metrics if "curve" in m}
+        if any("validation_curve" in m for m in metrics):
+            entry["validation_curves"] = {
+                str(m.get("seed")): {"best_step": m["best_step"], "curve": m["validation_curve"]}
+                for m in metrics
+                if "validation_curve" in m
+            }
+    if any("mechanism_curve" in m for m in metrics):
+        entry["mechanism_curves"] = {
+            str(m.get("seed")): m["mechanism_curve"] for m in metrics if "mechanism_curve" in m
+        }
+    return entry
+
+
+def priming_row(method: str) -> str:
+    """The table row of a PrimeNet-family method's checkpoints acting with g alone."""
+    return f"{method}, g alone"
+
+
+def priming_alone_metrics(metrics: dict) -> dict | None:
+    """A run's metrics as its checkpoints acting with g alone scored them (the run's seed, commit and
+    training time kept), or None where the run has no such evaluation."""
+    if "priming" not in metrics:
+        return None
+    kept = {k: metrics[k] for k in ("seed", "commit", "train_s") if k in metrics}
+    return {**metrics["priming"], **kept}
 
 
 def _commits(metrics: list[dict]) -> dict:
@@ -154,8 +188,10 @@ def reference_rows(cfg: SweepConfig) -> dict:
 
 
 def _row_names(cfg: SweepConfig, entries: list[dict]) -> list[str]:
-    """The sweep's own methods, then any rows taken from its ``compare_with`` sweep."""
-    own = [m.name for m in cfg.methods]
+    """The sweep's own methods (each followed by its g-alone row, where it has one), then any rows taken
+    from its ``compare_with`` sweep."""
+    names = {n for e in entries for n in e}
+    own = [n for m in cfg.methods for n in (m.name, priming_row(m.name)) if n == m.name or n in names]
     return own + list(dict.fromkeys(n for e in entries for n in e if n not in own))
 
 
@@ -462,6 +498,52 @@ def plot_validation_curves(table: dict, path: Path) -> None:
                     ax.scatter([steps[best]], [losses[best]], color=color, marker="v", zorder=3)
         _label(ax, bench, "held-out loss (best step marked)")
         ax.set_yscale("log")
+    _save_curves(fig, axes, path)
+
+
+# diagnostics of the mechanism curves (report key, axis label), one panel each
+MECHANISM_PANELS = (
+    ("dozeta_effect", "do(zeta) effect"),
+    ("dox_action_change", "do(x) action change (/ std)"),
+    ("probe_r2_prev_action_from_embedding", "probe R² a(t-1) from embedding"),
+)
+
+
+def plot_mechanism_curves(table: dict, path: Path) -> None:
+    """Whether and when f follows its prime or the history: a row of panels per benchmark (do(zeta),
+    do(x), the a(t-1) probe), each method's mean over seeds at every checkpoint (line) and each seed's
+    value (dots)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    benches = {b: rows for b, rows in table.items() if any("mechanism_curves" in e for e in rows.values())}
+    fig, axes = plt.subplots(
+        len(benches),
+        len(MECHANISM_PANELS),
+        figsize=(4.5 * len(MECHANISM_PANELS), 3.5 * len(benches)),
+        squeeze=False,
+    )
+    for row, (bench, rows) in zip(axes, benches.items(), strict=True):
+        drawn = [(n, e) for n, e in rows.items() if "mechanism_curves" in e]
+        for ax, (key, ylabel) in zip(row, MECHANISM_PANELS, strict=True):
+            for index, (name, entry) in enumerate(drawn):
+                points = pd.DataFrame(
+                    [
+                        {"step": p["step"], "value": p[key]}
+                        for c in entry["mechanism_curves"].values()
+                        for p in c
+                        if key in p
+                    ]
+                )
+                if points.empty:
+                    continue
+                color = f"C{index % 10}"
+                ax.scatter(points["step"], points["value"], s=6, color=color, alpha=0.4)
+                mean = points.groupby("step")["value"].mean()
+                ax.plot(mean.index, mean.values, color=color, label=name)
+            _label(ax, bench, ylabel)
     _save_curves(fig, axes, path)
 
 

@@ -158,8 +158,6 @@ def train_run(cfg: SweepConfig, bench: Benchmark, method: Method, seed: int, out
             stderr=subprocess.STDOUT,
             env=run_environment(),
         )
-    if cfg.eval_points == 1 or method.budget == "converged":  # else kept until evaluated
-        prune_checkpoints(out / "train/checkpoints")
     return checkpoint, earlier_s + time.perf_counter() - start
 
 
@@ -304,6 +302,10 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         if method.budget != "steps":  # where training ended (a "converged" run: where it stopped)
             done["steps"] = trained_steps(out)
         trained.write_text(json.dumps(done, indent=2))
+    if cfg.mechanism_windows and method.trainer == "fast_train":
+        record_mechanism(cfg, bench, method, out)
+    if cfg.eval_points == 1 or method.budget == "converged":  # else kept until evaluated
+        prune_checkpoints(out / "train/checkpoints")
     steps = done.get("steps", bench.steps(cfg.steps, cfg.batch_size))
     provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
     eval_seed = 100_000 + 1000 * seed
@@ -326,11 +328,14 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         if any(e["step"] == step for e in evaluations):
             continue
         evaluation = evaluate_point(path, env_cfg, episodes, cfg.eval_batch_size, eval_seed, suites)
+        if acts_with_a_prime(method):  # the same checkpoint acting with g alone, on the same episodes
+            evaluation["priming"] = evaluate_point(
+                path, env_cfg, episodes, cfg.eval_batch_size, eval_seed, suites, PRIMING_ALONE
+            )
         evaluations.append({"step": step, **evaluation})
         log_path.write_text(json.dumps(evaluations, indent=2))
         if step != points[-1][0]:
             shutil.rmtree(path.parent)  # the step folder; only the last checkpoint is kept
-    last = max(evaluations, key=lambda e: e["step"])
     score_last = min(cfg.score_last, len(evaluations))
     metrics = {
         "benchmark": bench_name,
@@ -338,20 +343,83 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         "seed": seed,
         "train_s": train_s,
         **provenance_fields,
+        **scored(evaluations, score_last),
+        "score_last": score_last,
+        **training_record(out, method),
+        "environment": environment(),  # of the evaluation; trained.json holds the training's
+    }
+    if acts_with_a_prime(method) and all("priming" in e for e in evaluations):
+        metrics["priming"] = scored([{"step": e["step"], **e["priming"]} for e in evaluations], score_last)
+    if (out / MECHANISM_FILE).exists():
+        metrics["mechanism_curve"] = json.loads((out / MECHANISM_FILE).read_text())
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+def scored(evaluations: list[dict], score_last: int) -> dict:
+    """The last evaluation's result with the run's score (mean of the last ``score_last``), the final
+    return, the evaluation time and the learning curve."""
+    last = max(evaluations, key=lambda e: e["step"])
+    last = {key: value for key, value in last.items() if key != "priming"}  # scored on its own
+    return {
         **last,
         "avg_return": run_score(evaluations, score_last),
         "final_return": last["avg_return"],
-        "score_last": score_last,
         "eval_s": float(sum(e["eval_s"] for e in evaluations)),
         "curve": [
             {"step": e["step"], "avg_return": e["avg_return"], "pc_success": e["pc_success"]}
             for e in sorted(evaluations, key=lambda e: e["step"])
         ],
-        **training_record(out, method),
-        "environment": environment(),  # of the evaluation; trained.json holds the training's
     }
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    return metrics
+
+
+# a PrimeNet checkpoint acting with its priming module g alone (PrimeNetConfig.inference)
+PRIMING_ALONE = {"inference": "priming"}
+MECHANISM_FILE = "mechanism.json"  # a run's mechanism curve: diagnostics per saved checkpoint
+
+
+def acts_with_a_prime(method: Method) -> bool:
+    """PrimeNet-family runs: each of their evaluations also scores the same checkpoint's g alone."""
+    return method.policy_type == "primenet"
+
+
+def step_checkpoints(out: Path) -> list[tuple[int, Path]]:
+    """(step, pretrained_model folder) of every step checkpoint a fast-train run has saved, by step."""
+    folder = out / "train/checkpoints"
+    if not folder.exists():
+        return []
+    steps = [d for d in folder.iterdir() if d.name.isdigit() and d.is_dir() and not d.is_symlink()]
+    return sorted((int(d.name), d / "pretrained_model") for d in steps)
+
+
+def record_mechanism(cfg: SweepConfig, bench: Benchmark, method: Method, out: Path) -> list[dict]:
+    """The mechanism curve of a trained run: :func:`~lerobot_primenet.diagnostics.run_diagnostics` at
+    every saved checkpoint on ``cfg.mechanism_windows`` windows of the benchmark's demonstrations (window
+    seed 0: the same windows for every checkpoint, method and seed). Resumes where it stopped."""
+    from ..diagnostics import load_checkpoint, run_diagnostics
+    from .copycat_diagnostics import demonstrations
+
+    path = out / MECHANISM_FILE
+    curve = json.loads(path.read_text()) if path.exists() else []
+    done = {point["step"] for point in curve}
+    todo = [(step, ckpt) for step, ckpt in step_checkpoints(out) if step not in done]
+    if not todo:
+        return curve
+    dataset = demonstrations(f"local/{dataset_name(bench, method)}", str(dataset_root(cfg, bench, method)))
+    for step, checkpoint in tqdm(todo, desc=f"mechanism {bench.name}/{method.name}", unit="ckpt"):
+        policy, preprocessor, postprocessor = load_checkpoint(checkpoint)
+        report = run_diagnostics(
+            policy,
+            preprocessor,
+            postprocessor,
+            dataset,
+            cfg.mechanism_windows,
+            seed=0,
+            **bench.env_task.diagnostics_options,
+        )
+        curve = sorted([*curve, {"step": step, **report}], key=lambda point: point["step"])
+        path.write_text(json.dumps(curve, indent=2))
+    return curve
 
 
 def trained_steps(out: Path) -> int:
