@@ -17,6 +17,8 @@ datasets are not supported here (they need per-frame decoding): use ``lerobot-tr
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 import torch
 from lerobot.datasets import LeRobotDataset
@@ -168,6 +170,17 @@ class EpochSampler:
     def batches_per_epoch(self) -> int:
         return -(-self.num_frames // self.batch_size)
 
+    def upcoming(self, count: int) -> list[Tensor]:
+        """The index batches of the next ``count`` calls of :meth:`next_indices` (fewer where the current
+        epoch ends first; a new epoch's when this one is done), without moving the sampler except to
+        start that new epoch, which the next call would start anyway."""
+        if self.cursor >= self.num_frames:
+            self._new_epoch()
+        starts = range(
+            self.cursor, min(self.num_frames, self.cursor + count * self.batch_size), self.batch_size
+        )
+        return [self._order[start : start + self.batch_size] for start in starts]
+
     def state_dict(self) -> dict[str, Tensor]:
         return {
             "state": self._epoch_start_state,
@@ -182,3 +195,56 @@ class EpochSampler:
         self.epoch = int(state.get("epoch", torch.tensor(0))) - 1
         self._new_epoch()
         self.cursor = int(state.get("cursor", torch.tensor(0)))
+
+
+# preprocessed training data kept ahead of the loop, at most this many bytes of it (and MAX_AHEAD batches)
+PREPARED_BYTES = 32 * 2**20
+MAX_AHEAD = 256
+
+
+class PreparedBatches:
+    """The batches an :class:`EpochSampler` draws, gathered and preprocessed many at a time: one
+    ``windows.batch`` and one ``preprocess`` call over the indices of the next batches of the epoch, then
+    split back into batches (views). The preprocessor's steps act on each sample alone (normalisation,
+    the key input), so each batch holds exactly the values it would get on its own; the sampler still
+    moves one batch per :meth:`next`, so its saved state is the loop's position."""
+
+    def __init__(self, windows: InMemoryWindows, preprocess, sampler: EpochSampler):
+        self.windows, self.preprocess, self.sampler = windows, preprocess, sampler
+        self.ahead = 1  # batches prepared per call, set from the first batch's size
+        self._ready: deque[dict] = deque()
+
+    def next(self) -> dict:
+        if not self._ready:
+            self._ready.extend(self._prepare(self.sampler.upcoming(self.ahead)))
+            if self.ahead == 1:  # the first batch tells the size of one
+                self.ahead = max(1, min(MAX_AHEAD, PREPARED_BYTES // max(1, batch_bytes(self._ready[0]))))
+        self.sampler.next_indices()
+        return self._ready.popleft()
+
+    def _prepare(self, index_batches: list[Tensor]) -> list[dict]:
+        sizes = [len(indices) for indices in index_batches]
+        merged = self.preprocess(self.windows.batch(torch.cat(index_batches)))
+        return split_batch(merged, sizes)
+
+
+def batch_bytes(batch: dict) -> int:
+    return sum(v.numel() * v.element_size() for v in batch.values() if isinstance(v, Tensor))
+
+
+def split_batch(batch: dict, sizes: list[int]) -> list[dict]:
+    """A batch of ``sum(sizes)`` samples as batches of ``sizes``: tensors and lists along their first axis
+    (views), anything else (a value for the whole batch) in each."""
+    total = sum(sizes)
+    parts: list[dict] = [{} for _ in sizes]
+    for key, value in batch.items():
+        if isinstance(value, Tensor) and value.ndim and value.shape[0] == total:
+            pieces = value.split(sizes)
+        elif isinstance(value, list) and len(value) == total:
+            bounds = np.cumsum([0, *sizes])
+            pieces = [value[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        else:
+            pieces = [value] * len(sizes)
+        for part, piece in zip(parts, pieces, strict=True):
+            part[key] = piece
+    return parts

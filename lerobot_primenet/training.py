@@ -21,7 +21,7 @@ from lerobot.utils.constants import OPTIMIZER_PARAM_GROUPS
 from tqdm import trange
 
 from .common.processor_history import PrimeNetObservationCheckProcessorStep
-from .fast_data import EpochSampler, InMemoryWindows
+from .fast_data import EpochSampler, InMemoryWindows, PreparedBatches
 
 
 def open_training_dataset(repo_id: str, root: str | Path, policy_config) -> LeRobotDataset:
@@ -53,11 +53,11 @@ def optimization_steps(
     ``clip``: the gradient-norm bound (0 or None = none). ``final`` is true at ``last`` or when a
     loss-driven schedule (plateau decay) has finished: its rate reached 0, so the run ends early."""
     use_multi_tensor_kernels(optimizer)
-    preprocess = without_redundant_checks(preprocessor)
+    batches = PreparedBatches(windows, without_redundant_checks(preprocessor), sampler)
     policy.train()
     progress = trange(first, last + 1, desc=desc, mininterval=5, initial=first - 1, total=last)
     for step in progress:
-        loss, info = policy.forward(preprocess(windows.batch(sampler.next_indices())))
+        loss, info = policy.forward(batches.next())
         optimizer.zero_grad()
         loss.backward()
         if clip:

@@ -15,8 +15,10 @@ def assert_same_batch(expected: dict, actual: dict):
         if isinstance(value, torch.Tensor):
             assert actual[key].dtype == value.dtype, key
             torch.testing.assert_close(actual[key], value, rtol=0, atol=0, msg=key)
-        else:
+        elif isinstance(value, (list, tuple)):
             assert list(actual[key]) == list(value), key
+        else:  # a value for the whole batch (the preprocessor's reward / done / info placeholders)
+            assert actual[key] == value, key
 
 
 @pytest.mark.parametrize("kind", ["state", "image"])
@@ -96,3 +98,30 @@ def test_fast_train_checkpoint_runs_in_lerobot_eval(tmp_path, monkeypatch):
         ],
     )
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1
+
+
+@pytest.mark.parametrize("kind", ["state", "image"])
+def test_batches_prepared_ahead_are_the_batches_made_one_at_a_time(
+    state_dataset, image_dataset, kind, monkeypatch
+):
+    """Gathered and preprocessed many at a time, over epoch ends, each batch holds what it would hold
+    alone, and the sampler stands where a one-at-a-time loop leaves it."""
+    from primenet_test_utils import build_policy, history_dataset
+
+    import lerobot_primenet.fast_data as fast_data
+    from lerobot_primenet.fast_data import EpochSampler, PreparedBatches
+
+    source = state_dataset if kind == "state" else image_dataset
+    policy, preprocessor, _ = build_policy(source, image_feature_dim=16)
+    dataset = history_dataset(source, policy.config)
+    windows = InMemoryWindows(dataset, dataset.delta_timestamps)
+    monkeypatch.setattr(fast_data, "MAX_AHEAD", 7)  # several preparations in an epoch, one cut by its end
+    one, ahead = (EpochSampler(len(windows), 9, torch.Generator().manual_seed(5)) for _ in range(2))
+    prepared = PreparedBatches(windows, preprocessor, ahead)
+    for _ in range(3 * one.batches_per_epoch() + 2):
+        assert_same_batch(preprocessor(windows.batch(one.next_indices())), prepared.next())
+        assert ahead.cursor == one.cursor and ahead.epoch == one.epoch
+    assert prepared.ahead == 7
+    assert all(
+        torch.equal(a, b) for a, b in zip(one.state_dict().values(), ahead.state_dict().values(), strict=True)
+    )
