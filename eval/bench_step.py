@@ -9,7 +9,9 @@ of the same freshly built policy:
   (PrimeNet: both), ``loss.backward()``, Adam with torch's CPU default (single-tensor);
 * ``bare_foreach``: the same with ``Adam(foreach=True)``;
 * ``fast_path``: :func:`lerobot_primenet.training.optimization_steps` as ``fast_train`` runs it (batches
-  gathered from the in-memory windows, the preprocessor, ``policy.forward``, the preset's optimizer).
+  gathered from the in-memory windows, the preprocessor, ``policy.forward``, the preset's optimizer);
+* ``per_step_data``: the same loop with each batch gathered and preprocessed on its own, as the loop did
+  before it prepared batches ahead (:class:`~lerobot_primenet.fast_data.PreparedBatches`).
 
 Writes ``<name>.md/.json`` into ``--out`` with steps/s and fast_path / bare.
 """
@@ -61,7 +63,12 @@ def main(argv: list[str] | None = None) -> dict:
     from lerobot.policies import make_policy, make_policy_config, make_pre_post_processors
 
     from lerobot_primenet.fast_data import EpochSampler, InMemoryWindows
-    from lerobot_primenet.training import open_training_dataset, optimization_steps
+    from lerobot_primenet.training import (
+        open_training_dataset,
+        optimization_steps,
+        use_multi_tensor_kernels,
+        without_redundant_checks,
+    )
 
     config = make_policy_config(
         args.policy, device="cpu", push_to_hub=False, optimizer_lr=args.lr, optimizer_grad_clip_norm=0.0
@@ -105,7 +112,28 @@ def main(argv: list[str] | None = None) -> dict:
 
         return run
 
-    loops = {"bare": bare(False), "bare_foreach": bare(True), "fast_path": fast()}
+    def per_step_data():
+        model = copy.deepcopy(policy).train()
+        optimizer = config.get_optimizer_preset().build(model.get_optim_params())
+        use_multi_tensor_kernels(optimizer)
+        preprocess = without_redundant_checks(preprocessor)
+        loop_sampler = EpochSampler(len(windows), args.batch_size, torch.Generator().manual_seed(1))
+
+        def run(steps: int) -> None:
+            for _ in range(steps):
+                loss, _ = model.forward(preprocess(windows.batch(loop_sampler.next_indices())))
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+
+        return run
+
+    loops = {
+        "bare": bare(False),
+        "bare_foreach": bare(True),
+        "fast_path": fast(),
+        "per_step_data": per_step_data(),
+    }
     seconds = dict.fromkeys(loops, 0.0)
     for run in loops.values():
         run(50)  # warm-up
@@ -121,6 +149,7 @@ def main(argv: list[str] | None = None) -> dict:
         "fast_path_over_bare": rates["fast_path"] / rates["bare"],
         "fast_path_over_bare_foreach": rates["fast_path"] / rates["bare_foreach"],
         "bare_foreach_over_bare": rates["bare_foreach"] / rates["bare"],
+        "fast_path_over_per_step_data": rates["fast_path"] / rates["per_step_data"],
     }
     lines = [
         f"Optimisation steps/s, {args.policy}, batch {args.batch_size}, 1 torch thread, "
@@ -132,7 +161,8 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"fast_path / bare = **{results['fast_path_over_bare']:.2f}**, "
         f"fast_path / bare_foreach = **{results['fast_path_over_bare_foreach']:.2f}**, "
-        f"bare_foreach / bare = {results['bare_foreach_over_bare']:.2f}",
+        f"bare_foreach / bare = {results['bare_foreach_over_bare']:.2f}, "
+        f"fast_path / per_step_data = {results['fast_path_over_per_step_data']:.2f}",
     ]
     meta = provenance("python eval/bench_step.py", argv)
     write_named_result(Path(args.out), args.name, meta, {"args": vars(args), **results}, lines)

@@ -169,7 +169,7 @@ class HistoryPolicy(HistoryPolicyMixin, PreTrainedPolicy):
     def compute_loss(self, batch, reduction: str = "mean"):
         """Plain BC loss on ``predict``; methods with extra terms override this."""
         loss = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))
-        return reduce_loss(loss, reduction), {"bc_loss": loss.mean().item()}
+        return reduce_loss(loss, reduction), {"bc_loss": loss.detach().mean().item()}
 
     def history_embedding_module(self):
         """The layer whose output is the history embedding (for the copycat diagnostics' probe)."""

@@ -153,13 +153,15 @@ class PrimeNetPolicy(HistoryPolicyMixin, PreTrainedPolicy):
             loss = priming_loss
         elif second_stage:
             loss = main_loss
+        elif self.config.priming_loss_weight == 1.0:  # the same numbers as w * l, one autograd node fewer
+            loss = main_loss + priming_loss
         else:
             loss = main_loss + self.config.priming_loss_weight * priming_loss
         if self.training and torch.is_grad_enabled():
             self.num_train_steps += 1
-        info = {
-            "main_loss": main_loss.mean().item(),
-            "priming_loss": priming_loss.mean().item(),
+        info = {  # read off the graph: logging adds no autograd work
+            "main_loss": main_loss.detach().mean().item(),
+            "priming_loss": priming_loss.detach().mean().item(),
             "priming_stage": float(priming_stage),
         }
         return reduce_loss(loss, reduction), info
