@@ -233,14 +233,15 @@ def test_a_primenet_sweep_scores_g_alone_and_records_mechanism_curves(tmp_path, 
 
 
 def study_rows(bc, kio, variant, g_alone, dozeta) -> dict:
-    def row(values, **extra):
-        import numpy as np
+    from lerobot_primenet.bench.stats import seed_std
 
+    def row(values, **extra):
+        mean = sum(values) / len(values)
         return {
             "seeds": len(values),
             "returns": values,
-            "return_mean": float(np.mean(values)),
-            "return_std": float(np.std(values, ddof=1)),
+            "return_mean": mean,
+            "return_std": seed_std(values),
             **extra,
         }
 
@@ -273,5 +274,7 @@ def test_the_study_rule_names_a_form_that_beats_both_baselines_and_flips_when_it
     assert inside["answer"].startswith("no:") and not inside["variants"][0]["beats_both"]
     assert inside["variants"][0]["follows_prime"] == "ignores"
     # no copycat gap: key-input-only is not ahead of BC, so the question is not asked
+    one_seed = judge(study_rows(bc[:1], kio[:1], [2000.0], [1500.0], [0.9]), ["primenet"])
+    assert one_seed["answer"].startswith("not decided yet")
     no_gap = judge(study_rows(kio, bc, [1900.0, 2000.0, 2100.0], bc, [0.3, 0.3, 0.3]), ["primenet"])
     assert no_gap["answer"].startswith("not asked") and no_gap["variants"][0]["follows_prime"] == "partly"

@@ -83,6 +83,8 @@ def judge(rows: dict, variants: list[str]) -> dict:
     gap_exists = gap is not None and gap["verdict"] == "ahead"
     if gap is None:
         answer = "not decided: a baseline row is missing"
+    elif gap["verdict"] == "n/a":
+        answer = "not decided yet: a baseline has fewer than 2 finished seeds"
     elif not gap_exists:
         answer = "not asked here: key-input-only is not ahead of vanilla BC (no copycat gap to close)"
     elif winners:

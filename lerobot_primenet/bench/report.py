@@ -359,7 +359,7 @@ def _commits_note(table: dict) -> list[str]:
 def _incomplete_note(cfg: SweepConfig, table: dict) -> list[str]:
     """Say which benchmarks and methods have no finished run and which entries average fewer seeds than
     the sweep names (a sweep still running, or failed runs), so a partial table cannot pass for a full one."""
-    own = {m.name: len(cfg.seeds_of(m)) for m in cfg.methods}
+    own = {name: len(cfg.seeds_of(m)) for m in cfg.methods for name in (m.name, priming_row(m.name))}
     partial = sorted(
         f"{m} on {b} ({e['seeds']} of {own.get(m, len(cfg.seeds))} seeds)"
         for b, methods in table.items()
