@@ -114,3 +114,30 @@ def test_lerobot_make_env_and_preprocess_observation():
     assert vec.call("_max_episode_steps") == (10, 10)
     assert vec.call("task_description")[0] == "Hopper-v5 (noisy_velocity)"
     vec.close()
+
+
+def test_the_27_dim_ant_of_experts_and_recordings_is_gymnasiums_ant_less_its_contact_forces():
+    """Leaving the contact forces out of Ant-v5's observation changes nothing else: the experts' env
+    (``include_cfrc_ext_in_observation=False``) and the recordings' POMDP env earn gymnasium's default
+    Ant-v5 reward, step for step, on the same seed and actions, and end on the same step."""
+    import gymnasium as gym
+    import numpy as np
+
+    from lerobot_primenet.envs.mujoco_pomdp import make_mujoco_pomdp_env
+
+    reference = gym.make("Ant-v5")
+    expert_env = gym.make("Ant-v5", include_cfrc_ext_in_observation=False)
+    recording_env = make_mujoco_pomdp_env("Ant-v5", pomdp="noisy_velocity", render_mode=None)
+    actions = np.random.default_rng(0).normal(0.0, 0.3, size=(60, 8)).clip(-1, 1)
+    rollouts = []
+    for env in (reference, expert_env, recording_env):
+        first, _ = env.reset(seed=0)
+        steps = [env.step(action)[1:3] for action in actions]
+        rollouts.append((first, [reward for reward, _ in steps], [done for _, done in steps]))
+        env.close()
+    (full, rewards, ends), (expert_obs, expert_rewards, expert_ends), (recorded, recorded_rewards, _) = (
+        rollouts
+    )
+    assert full.shape == (105,) and expert_obs.shape == (27,) and recorded["agent_pos"].shape == (27,)
+    np.testing.assert_array_equal(expert_obs, full[:27])
+    assert expert_rewards == rewards and recorded_rewards == rewards and expert_ends == ends
