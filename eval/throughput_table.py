@@ -81,6 +81,18 @@ def step_rows(step: dict) -> list[dict]:
             "measured": f"{step['fast_path_over_bare_foreach']:.2f}",
             "where": "step_speed.md",
         },
+        *(
+            [
+                {
+                    "target": "fast path step / the same loop preparing each batch on its own",
+                    "bar": "(reported)",
+                    "measured": f"{step['fast_path_over_per_step_data']:.2f}",
+                    "where": "step_speed.md",
+                }
+            ]
+            if "fast_path_over_per_step_data" in step
+            else []
+        ),
     ]
 
 

@@ -75,8 +75,8 @@ class PrimeNetConfig(HistoryBCConfig):
     # That file (the NICO image-classification experiment; the CARLA and MuJoCo code was not released)
     # builds PrimeNet from one `feature_extractor` applied to the key input and to the full input, a
     # `coarse_classifier` (the prime) and a `refine_classifier` on [features(x), relu(prime)], with no
-    # detach. The three options below select each of those choices; `primenet_authors_code` in
-    # configs/methods selects all three (with stop_gradient=false and fusion="late").
+    # detach. `share_encoder` and `zeta_activation` below and `stop_gradient` above select each of those
+    # choices; `primenet_authors_code` in configs/methods selects all three (and fusion="late").
     #
     # One encoder and trunk for g and f: g is its own linear head on the shared trunk's features of the
     # key input; f's head reads the same trunk's features of the history (with zeta, late or output
@@ -150,15 +150,15 @@ class PrimeNetConfig(HistoryBCConfig):
     def _check_shared_encoder(self) -> None:
         """`share_encoder` puts g on f's encoder and trunk: g must see the key input, f the history, zeta
         be g's action, and zeta join after the trunk."""
-        wrong = {
+        needed = {
             "priming_input": (self.priming_input, "key"),
             "main_input": (self.main_input, "history"),
             "zeta_source": (self.zeta_source, "output"),
             "training_mode": (self.training_mode, "joint"),
         }
-        for name, (value, needed) in wrong.items():
-            if value != needed:
-                raise ValueError(f"`share_encoder=true` needs {name}={needed!r}, got {value!r}.")
+        for name, (value, required) in needed.items():
+            if value != required:
+                raise ValueError(f"`share_encoder=true` needs {name}={required!r}, got {value!r}.")
         if self.fusion not in SHARED_ENCODER_FUSIONS:
             raise ValueError(
                 f"`share_encoder=true` needs zeta to join after the shared trunk: fusion in "
