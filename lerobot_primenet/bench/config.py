@@ -300,9 +300,8 @@ TRAINED_FILE = "trained.json"  # a run folder's record of its finished training
 
 
 def trained_checkpoint(run: Path) -> Path:
-    """The checkpoint that the run folder's ``trained.json`` names, relative to the run folder. A record
-    written with the absolute path of the machine that ran it (runs made before paths were relative) is
-    read as the same place under ``run`` where that path is not on this machine."""
+    """The checkpoint that the run folder's ``trained.json`` names, relative to the run folder. An older
+    record's absolute path that does not exist here is read as the same place under ``run``."""
     path = Path(json.loads((run / TRAINED_FILE).read_text())["checkpoint"])
     if not path.is_absolute():
         return run / path
