@@ -123,3 +123,48 @@ def test_ppo_with_the_zoo_preset_resumes_with_its_normalisation(tmp_path):
     ]
     assert [int(r[0]) for r in csv.reader(open(tmp_path / "run/learning_curve.csv"))] == [512, 1024, 1536]
     Expert.load(tmp_path / "run/expert")(np.zeros(11, dtype=np.float32))
+
+
+def _buffer(checkpoints, step: int):
+    """The replay buffer saved with the checkpoint of ``step``."""
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    return load_from_pkl(checkpoints / f"model_replay_buffer_{step}_steps.pkl")
+
+
+def test_resumed_expert_training_continues_from_its_replay_buffer(tmp_path):
+    """An off-policy run resumed at step 150 keeps the transitions it had gathered and appends the next
+    100 to them (a fresh buffer would hold only the steps after the resume)."""
+    from lerobot_primenet.experts.train import parse_args, train
+
+    run = tmp_path / "run"
+    common = ["--env=Hopper-v5", "--learning_starts=50", "--eval_every=150", "--eval_episodes=1"]
+    # a buffer larger than the first run's 150 steps (by default it holds total_steps, no more)
+    common += [
+        "--final_eval_episodes=1",
+        "--checkpoint_every=150",
+        f"--run_dir={run}",
+        '--extra={"buffer_size": 1000}',
+    ]
+    train(parse_args([*common, "--total_steps=150"]))
+    before = _buffer(run / "checkpoints", 150)
+    train(parse_args([*common, "--total_steps=250"]))
+    after = _buffer(run / "checkpoints", 250)
+    # SB3 checkpoints inside a step's callback, before that step's transition is stored
+    kept = before.pos
+    assert kept >= 149 and after.pos == kept + 100 and not after.full
+    np.testing.assert_array_equal(after.observations[:kept], before.observations[:kept])
+    np.testing.assert_array_equal(after.actions[:kept], before.actions[:kept])
+    assert np.abs(after.observations[kept : after.pos]).sum() > 0
+
+
+def test_a_resumed_off_policy_run_without_its_replay_buffer_is_a_clear_error(tmp_path):
+    from lerobot_primenet.experts.train import parse_args, train
+
+    run = tmp_path / "run"
+    common = ["--env=Hopper-v5", "--learning_starts=20", "--eval_every=50", "--eval_episodes=1"]
+    common += ["--final_eval_episodes=1", "--checkpoint_every=50", f"--run_dir={run}"]
+    train(parse_args([*common, "--total_steps=50"]))
+    (run / "checkpoints/model_replay_buffer_50_steps.pkl").unlink()
+    with pytest.raises(FileNotFoundError, match="replay buffer"):
+        train(parse_args([*common, "--total_steps=100"]))

@@ -339,7 +339,12 @@ def load_checkpoint(algo, run_dir: Path, env, normalize: bool):
     if normalize:
         env = VecNormalize.load(str(normalize_file), env)
     model = algo.load(model_file, env=env)
-    if hasattr(model, "replay_buffer") and buffer_file.exists():
+    if hasattr(model, "replay_buffer"):  # off-policy: resuming with an empty buffer would restart learning
+        if not buffer_file.exists():
+            raise FileNotFoundError(
+                f"{model_file} has no replay buffer beside it ({buffer_file}); an off-policy run resumed "
+                "without it would learn from an empty buffer. Restore the file, or start a new run_dir."
+            )
         model.load_replay_buffer(buffer_file)
     return model, state["steps"], state["wall_time_s"]
 
