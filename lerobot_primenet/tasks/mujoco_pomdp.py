@@ -9,8 +9,8 @@ from ..envs.configuration_mujoco_pomdp import MujocoPOMDPEnv
 from ..envs.mujoco_pomdp import OBSERVATION_KEYS
 from .base import RecordingEnv, Task, make_env, register_task
 
-# the paper's demonstration sizes (section 4.2): 20k samples on Hopper, 10k on the others
-PAPER_FRAMES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000}
+# the paper's demonstration sizes (section 4.2 and appendix G): 20k samples on Hopper, 10k on the others
+PAPER_FRAMES = {"Hopper-v5": 20_000, "HalfCheetah-v5": 10_000, "Ant-v5": 10_000, "Walker2d-v5": 10_000}
 
 
 def action_feature(names: list[str]) -> dict:
