@@ -14,7 +14,7 @@ export HF_HUB_OFFLINE := 1
 $(DEPS_STAMP): pyproject.toml
 	@test -n "$(PY312)" || { echo "No Python 3.12 interpreter found (lerobot>=0.5 needs 3.12)."; exit 1; }
 	test -x $(BIN)/python || $(PY312) -m venv $(VENV)
-	$(BIN)/pip install ".[train,experts,experts-jax,stock,driving,test]"
+	$(BIN)/pip install ".[train,experts,experts-jax,stock,driving,metaworld,test]"
 	@# torchcodec cannot load without a system FFmpeg; LeRobot then falls back to PyAV with a long traceback.
 	$(BIN)/pip uninstall -y -q torchcodec || true
 	touch $(DEPS_STAMP)

@@ -30,6 +30,7 @@ GROUPS: dict[str, str] = {
     "lerobot_primenet/experts/driving.py": "driving",
     "lerobot_primenet/envs/urban_driving.py": "driving",
     "lerobot_primenet/envs/urban_corridor.py": "driving",
+    "lerobot_primenet/envs/metaworld_small.py": "metaworld",
 }
 
 

@@ -1,0 +1,86 @@
+"""LeRobot env type ``metaworld_small``: ``--env.type=metaworld_small --env.task=push-v3 --env.image_size=64``.
+
+LeRobot's own ``metaworld`` env type (same tasks, task groups, features, ``features_map`` and processors)
+with frames of ``image_size`` pixels a side and the renderer's shadows and anti-aliasing off by default
+(:mod:`lerobot_primenet.envs.metaworld_small`). A checkpoint trained on stock ``--env.type=metaworld``
+frames evaluates here when ``image_size`` matches its input. Rendering is headless: ``MUJOCO_GL``
+defaults to ``egl`` (:mod:`lerobot_primenet.envs.mujoco_pomdp`, imported with this package). Needs the
+``metaworld`` extra.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import gymnasium as gym
+from lerobot.configs import FeatureType, PolicyFeature
+from lerobot.envs import EnvConfig
+from lerobot.envs.configs import MetaworldEnv
+
+IMAGE_KEYS = ("pixels/top", "top")  # the image feature of obs_type pixels_agent_pos / pixels
+
+
+@EnvConfig.register_subclass("metaworld_small")
+@dataclass
+class MetaworldSmallEnv(MetaworldEnv):
+    """LeRobot's MetaWorld env type at a chosen image size.
+
+    Attributes:
+        task: a MetaWorld v3 task (``push-v3``), a difficulty group (``easy``), or a comma-separated list.
+        image_size: side of the square frames [px] (LeRobot's stock type: 480).
+        shadows: draw the shadow map (off: faster, and no cast shadow to read the scene from).
+        anti_aliasing: offscreen multisampling (off: faster; edges are a pixel sharp).
+    """
+
+    task: str = "push-v3"
+    image_size: int = 64
+    shadows: bool = False
+    anti_aliasing: bool = False
+
+    def __post_init__(self):
+        if self.image_size < 8:
+            raise ValueError(f"`env.image_size` must be at least 8 pixels, got {self.image_size}.")
+        super().__post_init__()
+        for key in IMAGE_KEYS:
+            if key in self.features:
+                self.features[key] = PolicyFeature(
+                    type=FeatureType.VISUAL, shape=(self.image_size, self.image_size, 3)
+                )
+
+    @property
+    def gym_kwargs(self) -> dict:
+        return {
+            **super().gym_kwargs,
+            "image_size": self.image_size,
+            "shadows": self.shadows,
+            "anti_aliasing": self.anti_aliasing,
+        }
+
+    def create_envs(self, n_envs: int, use_async_envs: bool = False):
+        """``{task group: {task index: vector env}}`` as LeRobot's ``metaworld`` type builds it, of
+        :class:`~lerobot_primenet.envs.metaworld_small.SmallMetaworldEnv`."""
+        from lerobot.envs.metaworld import DIFFICULTY_TO_TASKS, TASK_DESCRIPTIONS
+
+        from .metaworld_small import SmallMetaworldEnv
+
+        if n_envs < 1:
+            raise ValueError(f"`n_envs` must be at least 1, got {n_envs}.")
+        groups = [t.strip() for t in (self.task or "").split(",") if t.strip()]
+        if not groups:
+            raise ValueError("`env.task` must name a MetaWorld task (e.g. push-v3) or difficulty group.")
+        vector = gym.vector.AsyncVectorEnv if use_async_envs and n_envs > 1 else gym.vector.SyncVectorEnv
+        out: dict[str, dict[int, gym.vector.VectorEnv]] = {}
+        for group in groups:
+            tasks = DIFFICULTY_TO_TASKS.get(group, [group])
+            unknown = [t for t in tasks if t.removeprefix("metaworld-") not in TASK_DESCRIPTIONS]
+            if unknown:
+                raise ValueError(
+                    f"Unknown MetaWorld task(s) {unknown}; e.g. push-v3, pick-place-v3, door-open-v3, or a "
+                    f"group of {sorted(DIFFICULTY_TO_TASKS)}."
+                )
+            out[group] = {
+                i: vector([partial(SmallMetaworldEnv, task=task, **self.gym_kwargs)] * n_envs)
+                for i, task in enumerate(tasks)
+            }
+        return out

@@ -1,0 +1,77 @@
+"""The ``metaworld_small`` env type: LeRobot's MetaWorld tasks through ``make_env``, rendered small and
+headless, with MuJoCo 4's wider weld data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("metaworld")
+
+from lerobot.envs.configs import MetaworldEnv  # noqa: E402
+from lerobot.envs.factory import make_env  # noqa: E402
+
+from lerobot_primenet.envs import MetaworldSmallEnv  # noqa: E402
+
+
+def _vector(task: str = "push-v3", n_envs: int = 1, **options):
+    return make_env(MetaworldSmallEnv(task=task, **options), n_envs=n_envs)[task][0]
+
+
+def test_builds_through_make_env_renders_its_size_and_steps_headless():
+    vec = _vector(n_envs=2, image_size=24)
+    try:
+        obs, _ = vec.reset(seed=[0, 1])
+        assert obs["pixels"].shape == (2, 24, 24, 3) and obs["pixels"].dtype == np.uint8
+        assert obs["agent_pos"].shape == (2, 4)
+        assert obs["pixels"].std() > 0  # a scene, not a blank frame
+        obs, reward, terminated, truncated, info = vec.step(np.zeros((2, 4), dtype=np.float32))
+        assert obs["pixels"].shape == (2, 24, 24, 3) and np.isfinite(reward).all()
+        # each seed places the object anew
+        assert not np.array_equal(vec.envs[0].unwrapped._env._get_obs(), vec.envs[1].unwrapped._env._get_obs())
+    finally:
+        vec.close()
+
+
+def test_features_are_the_stock_types_at_the_chosen_size():
+    small, stock = MetaworldSmallEnv(image_size=32), MetaworldEnv(task="push-v3")
+    assert small.features_map == stock.features_map
+    assert small.features["pixels/top"].shape == (32, 32, 3)
+    assert stock.features["pixels/top"].shape == (480, 480, 3)
+    assert small.features["agent_pos"] == stock.features["agent_pos"]
+
+
+@pytest.mark.parametrize("shadows,anti_aliasing", [(False, False), (True, True)])
+def test_shadows_and_anti_aliasing_are_set_before_the_first_frame(shadows, anti_aliasing):
+    vec = _vector(image_size=16, shadows=shadows, anti_aliasing=anti_aliasing)
+    try:
+        vec.reset(seed=[0])
+        quality = vec.envs[0].unwrapped._env.model.vis.quality
+        assert (quality.shadowsize > 0) == shadows and (quality.offsamples > 0) == anti_aliasing
+    finally:
+        vec.close()
+
+
+def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():
+    vec = _vector(image_size=16)
+    env = vec.envs[0].unwrapped
+    try:
+        for seed in range(3):
+            vec.reset(seed=[seed])
+            success = False
+            for _ in range(200):
+                action = np.clip(env.expert_policy.get_action(env._env._get_obs()), -1.0, 1.0)
+                _, _, terminated, _, info = vec.step(action[None].astype(np.float32))
+                if info["is_success"][0]:
+                    success = True
+                    break
+            assert success, f"the scripted push policy did not succeed on seed {seed}"
+    finally:
+        vec.close()
+
+
+def test_bad_settings_are_clear_errors():
+    with pytest.raises(ValueError, match="image_size"):
+        MetaworldSmallEnv(image_size=4)
+    with pytest.raises(ValueError, match="Unknown MetaWorld task"):
+        make_env(MetaworldSmallEnv(task="push-v9"), n_envs=1)
