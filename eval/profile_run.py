@@ -77,19 +77,20 @@ WAITING = re.compile(frame("wait|_wait|communicate|_try_wait|run", r"subprocess\
 OTHER_THREAD = re.compile(frame("_bootstrap", r"threading\.py"))
 
 
-def phase_of(stack: list[str]) -> str:
-    """The phase of one sampled stack (outermost frame first); a stack without Python frames is native
-    code outside any Python call (interpreter start-up, exit)."""
+def phase_of(stack: list[str], phases=COMPILED) -> str:
+    """The phase of one sampled stack (outermost frame first) among ``phases`` ((name, compiled regex),
+    first match wins); a stack without Python frames is native code outside any Python call (interpreter
+    start-up, exit)."""
     if not stack:
         return "native (no Python frame)"
-    for name, regex in COMPILED:
+    for name, regex in phases:
         if any(regex.search(f) for f in stack):
             return name
     return "other"
 
 
-def parse_raw(path: Path, rate: int) -> dict[str, dict]:
-    """py-spy's raw (collapsed) output, per process: seconds per phase. A stack starts with one
+def parse_raw(path: Path, rate: int, phases=COMPILED) -> dict[str, dict]:
+    """py-spy's raw (collapsed) output, per process: seconds per phase of ``phases``. A stack starts with one
     ``process PID:"command"`` frame per process above it (the innermost names the sampled process);
     samples of a parent waiting in ``subprocess`` and of other threads are left out."""
     per_process: dict[str, Counter] = {}
@@ -104,7 +105,7 @@ def parse_raw(path: Path, rate: int) -> dict[str, dict]:
         if (stack and OTHER_THREAD.search(stack[0])) or any(WAITING.search(f) for f in stack[-3:]):
             continue
         process = processes[-1] if processes else "process ?"
-        per_process.setdefault(process, Counter())[phase_of(stack)] += int(count) / rate
+        per_process.setdefault(process, Counter())[phase_of(stack, phases)] += int(count) / rate
     return {proc: dict(counter) for proc, counter in per_process.items()}
 
 
