@@ -19,7 +19,7 @@ from lerobot_primenet.common.tables import markdown_lines
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = ROOT / "eval/results/experts/table.md"
 # The bars of the paper-protocol benchmark (docs/paper_protocol.md): 20 held-out episodes.
-BARS = {"Hopper-v5": 2500, "HalfCheetah-v5": 1800, "Ant-v5": 4500}
+BARS = {"Hopper-v5": 2500, "HalfCheetah-v5": 1800, "Ant-v5": 4500, "Walker2d-v5": 3000}
 
 
 @dataclass
@@ -54,8 +54,10 @@ def render() -> str:
         )
         kwargs = ", ".join(f"{k}={v}" for k, v in card.get("env_kwargs", {}).items())
         observation = f"{card['actor']['obs_dim']} dims" + (f" ({kwargs})" if kwargs else "")
-        bar = BARS.get(card["env"])
-        passed = None if bar is None else f"{bar} ({'met' if card['eval_return_mean'] >= bar else 'missed'})"
+        if card["env"] not in BARS:  # every shipped demonstrator is held against its protocol bar
+            raise ValueError(f"{card_path.name}: no bar for {card['env']} in BARS (docs/paper_protocol.md).")
+        bar = BARS[card["env"]]
+        passed = f"{bar} ({'met' if card['eval_return_mean'] >= bar else 'missed'})"
         rows.append(
             [
                 card_path.stem,
