@@ -41,6 +41,8 @@ PHASES = [
     ("imports", frame("<module>|_find_and_load|exec_module")),
 ]
 COMPILED = [(name, re.compile(pattern)) for name, pattern in PHASES]
+# the phases inside LeRobot's rollout loop (the shares are of their sum)
+ROLLOUT_PHASES = ("env:", "policy", "LeRobot")
 EVALUATE = """
 import json, sys
 from lerobot_primenet.bench.config import SweepConfig
@@ -88,7 +90,8 @@ def main(argv: list[str] | None = None) -> None:
     for per_phase in parse_raw(raw, args.rate, COMPILED).values():
         phases.update(per_phase)
     levels = result.get("levels", {"": result})
-    rollout_s = sum(s for name, s in phases.items() if name.startswith(("env:", "policy", "LeRobot")))
+    in_rollout = {name: s for name, s in phases.items() if name.startswith(ROLLOUT_PHASES)}
+    rollout_s = sum(in_rollout.values())
     meta = provenance("python eval/profile_driving_eval.py", argv)
     meta.update(
         {k: v for k, v in vars(args).items() if k not in ("out", "core", "rate")},
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
         {
             "phase": name,
             "s": round(s, 1),
-            "% of the rollout": round(100 * s / rollout_s, 1) if rollout_s else None,
+            "% of the rollout": round(100 * s / rollout_s, 1) if name in in_rollout else None,
         }
         for name, s in sorted(phases.items(), key=lambda kv: -kv[1])
     ]
