@@ -28,7 +28,9 @@ def test_builds_through_make_env_renders_its_size_and_steps_headless():
         obs, reward, terminated, truncated, info = vec.step(np.zeros((2, 4), dtype=np.float32))
         assert obs["pixels"].shape == (2, 24, 24, 3) and np.isfinite(reward).all()
         # each seed places the object anew
-        assert not np.array_equal(vec.envs[0].unwrapped._env._get_obs(), vec.envs[1].unwrapped._env._get_obs())
+        assert not np.array_equal(
+            vec.envs[0].unwrapped._env._get_obs(), vec.envs[1].unwrapped._env._get_obs()
+        )
     finally:
         vec.close()
 
@@ -61,7 +63,9 @@ def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():
             success = False
             for _ in range(200):
                 action = np.clip(env.expert_policy.get_action(env._env._get_obs()), -1.0, 1.0)
-                _, _, terminated, _, info = vec.step(action[None].astype(np.float32))
+                obs, _, terminated, _, info = vec.step(action[None].astype(np.float32))
+                # the full state beside each observation is that observation's, the last one included
+                np.testing.assert_allclose(info["true_observation"][0][:4], obs["agent_pos"][0], rtol=1e-6)
                 if info["is_success"][0]:
                     success = True
                     break
@@ -75,3 +79,25 @@ def test_bad_settings_are_clear_errors():
         MetaworldSmallEnv(image_size=4)
     with pytest.raises(ValueError, match="Unknown MetaWorld task"):
         make_env(MetaworldSmallEnv(task="push-v9"), n_envs=1)
+
+
+def test_the_scripted_expert_records_a_lerobot_dataset_with_image_state_and_full_state(tmp_path):
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.datasets.recording import expert_actor
+    from lerobot_primenet.tasks import get_task
+
+    env_cfg = MetaworldSmallEnv(task="push-v3", image_size=16)
+    expert = get_task(env_cfg).expert(env_cfg)
+    dataset = record_dataset(
+        env_cfg, expert_actor(expert), "local/push", tmp_path / "push", 120, seed=0, actor_name="scripted"
+    )
+    assert dataset.num_frames == 120 and dataset.num_episodes >= 2  # push succeeds in well under 120 steps
+    sample = dataset[0]
+    assert sample["observation.image"].shape == (3, 16, 16)
+    assert sample["observation.state"].shape == (4,) and sample["expert.state"].shape == (39,)
+    # the hand state a policy sees is the first 4 entries of the full state the expert reads, every frame
+    frames = dataset.hf_dataset.select_columns(["observation.state", "expert.state"]).with_format("numpy")[:]
+    np.testing.assert_allclose(frames["observation.state"], frames["expert.state"][:, :4], rtol=1e-6)
+    assert float(sample["action"].abs().max()) <= 1.0
+    with pytest.raises(ValueError, match="one MetaWorld task"):
+        get_task(env_cfg).recording(MetaworldSmallEnv(task="easy"))

@@ -29,7 +29,7 @@ from .recording import expert_actor, record_dataset
 class RecordConfig:
     """What to record and where."""
 
-    # the env type and its options (--env.type=mujoco_pomdp|urban_driving, --env.<field>=...)
+    # the env type and its options (--env.type=mujoco_pomdp|urban_driving|metaworld_small, --env.<field>=...)
     env: EnvConfig = field(default_factory=lambda: MujocoPOMDPEnv(task="Hopper-v5", pomdp="noisy_velocity"))
     root: str = ""  # new dataset folder (must not exist)
     repo_id: str | None = None  # dataset repo id; None = local/<folder name>

@@ -19,6 +19,7 @@ from lerobot.envs import EnvConfig
 from lerobot.envs.configs import MetaworldEnv
 
 IMAGE_KEYS = ("pixels/top", "top")  # the image feature of obs_type pixels_agent_pos / pixels
+GYM_ID = "lerobot_primenet/MetaworldSmall-v0"  # one env of one task (the recorder's); built lazily
 
 
 @EnvConfig.register_subclass("metaworld_small")
@@ -49,9 +50,15 @@ class MetaworldSmallEnv(MetaworldEnv):
                 )
 
     @property
+    def gym_id(self) -> str:
+        return GYM_ID
+
+    @property
     def gym_kwargs(self) -> dict:
+        """One env's options; ``gym.make(gym_id, **gym_kwargs)`` builds it (``task`` a single task)."""
         return {
-            **super().gym_kwargs,
+            "task": self.task,
+            "obs_type": self.obs_type,
             "image_size": self.image_size,
             "shadows": self.shadows,
             "anti_aliasing": self.anti_aliasing,
@@ -79,8 +86,9 @@ class MetaworldSmallEnv(MetaworldEnv):
                     f"Unknown MetaWorld task(s) {unknown}; e.g. push-v3, pick-place-v3, door-open-v3, or a "
                     f"group of {sorted(DIFFICULTY_TO_TASKS)}."
                 )
+            options = {k: v for k, v in self.gym_kwargs.items() if k != "task"}
             out[group] = {
-                i: vector([partial(SmallMetaworldEnv, task=task, **self.gym_kwargs)] * n_envs)
+                i: vector([partial(SmallMetaworldEnv, task=task, **options)] * n_envs)
                 for i, task in enumerate(tasks)
             }
         return out

@@ -94,3 +94,27 @@ class SmallMetaworldEnv(MetaworldEnv):
             self._env = make_metaworld_task(
                 self._env_name, self.image_size, self.camera_name, self.shadows, self.anti_aliasing
             )
+
+    # MetaWorld's full state (hand, gripper, object and goal positions; what its scripted policies read)
+    # goes in info["true_observation"], as the plugin's other env types give their privileged state. The
+    # base class formats every raw observation it gets, also that of the reset it does inside a step that
+    # ends an episode, so the state of a call's observation is the first one formatted during that call.
+    def _format_raw_obs(self, raw_obs: np.ndarray):
+        self._formatted.append(raw_obs)
+        return super()._format_raw_obs(raw_obs)
+
+    def reset(self, seed: int | None = None, **kwargs):
+        self._formatted = formatted = []
+        observation, info = super().reset(seed=seed, **kwargs)
+        return observation, {**info, "true_observation": np.asarray(formatted[0], dtype=np.float32)}
+
+    def step(self, action: np.ndarray):
+        self._formatted = formatted = []  # a reset inside the step starts a list of its own
+        observation, reward, terminated, truncated, info = super().step(action)
+        info["true_observation"] = np.asarray(formatted[0], dtype=np.float32)
+        return observation, reward, terminated, truncated, info
+
+
+def make_metaworld_small_env(task: str, render_mode: str | None = None, **options) -> SmallMetaworldEnv:
+    """The gym id's entry point: one :class:`SmallMetaworldEnv` (it always renders its observation)."""
+    return SmallMetaworldEnv(task, **options)
