@@ -12,6 +12,7 @@ from lerobot.envs.configs import MetaworldEnv  # noqa: E402
 from lerobot.envs.factory import make_env  # noqa: E402
 
 from lerobot_primenet.envs import MetaworldSmallEnv  # noqa: E402
+from lerobot_primenet.tasks import get_task  # noqa: E402
 
 
 def _vector(task: str = "push-v3", n_envs: int = 1, **options):
@@ -70,6 +71,11 @@ def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():
                     success = True
                     break
             assert success, f"the scripted push policy did not succeed on seed {seed}"
+        # the seeded episodes are logged with their length; the task reports their mean steps to success
+        steps = [e["steps"] for e in env.episode_log]
+        assert [e["is_success"] for e in env.episode_log] == [True] * 3 and all(0 < n < 200 for n in steps)
+        metrics = get_task(MetaworldSmallEnv()).episode_metrics(vec, 3)
+        assert metrics == {"steps_to_success": pytest.approx(np.mean(steps))}
     finally:
         vec.close()
 
@@ -84,7 +90,6 @@ def test_bad_settings_are_clear_errors():
 def test_the_scripted_expert_records_a_lerobot_dataset_with_image_state_and_full_state(tmp_path):
     from lerobot_primenet.datasets import record_dataset
     from lerobot_primenet.datasets.recording import expert_actor
-    from lerobot_primenet.tasks import get_task
 
     env_cfg = MetaworldSmallEnv(task="push-v3", image_size=16)
     expert = get_task(env_cfg).expert(env_cfg)

@@ -88,6 +88,10 @@ class SmallMetaworldEnv(MetaworldEnv):
             visualization_height=image_size,
         )
         self.image_size, self.shadows, self.anti_aliasing = image_size, shadows, anti_aliasing
+        # (success, steps) of every episode started by a *seeded* reset, as LeRobot's evaluation starts the
+        # episodes it counts (the reset the base class does after an episode ends is not seeded)
+        self.episode_log: list[dict] = []
+        self._logging, self._steps = False, 0
 
     def _ensure_env(self) -> None:
         if self._env is None:
@@ -104,14 +108,20 @@ class SmallMetaworldEnv(MetaworldEnv):
         return super()._format_raw_obs(raw_obs)
 
     def reset(self, seed: int | None = None, **kwargs):
+        self._logging, self._steps = seed is not None, 0
         self._formatted = formatted = []
         observation, info = super().reset(seed=seed, **kwargs)
         return observation, {**info, "true_observation": np.asarray(formatted[0], dtype=np.float32)}
 
     def step(self, action: np.ndarray):
         self._formatted = formatted = []  # a reset inside the step starts a list of its own
+        logging, self._steps = self._logging, self._steps + 1
+        steps = self._steps
         observation, reward, terminated, truncated, info = super().step(action)
         info["true_observation"] = np.asarray(formatted[0], dtype=np.float32)
+        if logging and (terminated or truncated):
+            self.episode_log.append({"is_success": bool(info["is_success"]), "steps": steps})
+            self._logging = False
         return observation, reward, terminated, truncated, info
 
 

@@ -1,6 +1,6 @@
 """The ``metaworld_small`` task: LeRobot's MetaWorld tasks recorded as the camera image and the 4-dim
 hand state a policy sees, MetaWorld's scripted policy (on the full state) as the expert, scored by
-success rate."""
+success rate and the steps a successful episode took."""
 
 from __future__ import annotations
 
@@ -82,6 +82,14 @@ class MetaworldTask(Task):
                 f"metaworld_small has one expert, MetaWorld's scripted policy (shipped), not {name!r}."
             )
         return ScriptedExpert(env_cfg.task)
+
+    def episode_metrics(self, env, n_episodes: int) -> dict:
+        """The mean steps to success over the episodes that succeeded (None where none did)."""
+        episodes = [e for sub in getattr(env, "envs", []) for e in getattr(sub.unwrapped, "episode_log", [])]
+        if len(episodes) != n_episodes:
+            raise RuntimeError(f"{len(episodes)} episode logs for {n_episodes} evaluated episodes.")
+        steps = [e["steps"] for e in episodes if e["is_success"]]
+        return {"steps_to_success": float(np.mean(steps)) if steps else None}
 
     def setting(self, env_cfg: MetaworldSmallEnv, suites: list[str]) -> tuple[str, str]:
         return env_cfg.task, f"{env_cfg.image_size}x{env_cfg.image_size} frames + hand state"
