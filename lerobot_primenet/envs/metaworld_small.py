@@ -1,11 +1,13 @@
 """LeRobot's MetaWorld env, rendered small: the same tasks, observation and success signal, at a chosen
 image size without shadows or anti-aliasing (the settings that make the stock 480x480 frames slow on a CPU).
 
-:class:`SmallMetaworldEnv` is ``lerobot.envs.metaworld.MetaworldEnv`` with one change: the MetaWorld env
-it builds renders ``image_size`` x ``image_size`` frames (LeRobot's builds MetaWorld's default 480x480 and
-only sizes its observation space from its arguments), with the shadow map and the offscreen
-multisampling turned off before the first frame is drawn. Everything else (camera ``corner2`` and its
-flip, seeded object positions, ``is_success``, the reset after a finished episode) is LeRobot's.
+:class:`SmallMetaworldEnv` is ``lerobot.envs.metaworld.MetaworldEnv`` where the MetaWorld env it builds
+renders ``image_size`` x ``image_size`` frames (LeRobot's builds MetaWorld's default 480x480 and only sizes
+its observation space from its arguments), with the shadow map and the offscreen multisampling turned off
+before the first frame is drawn. It adds what the plugin's tools read: MetaWorld's full state as
+``info["true_observation"]`` and a log of the seeded episodes (success, steps). Everything else (camera
+``corner2`` and its flip, seeded object positions, ``is_success``, the reset after a finished episode) is
+LeRobot's.
 
 MetaWorld 3.0.0 writes 11 numbers into each weld constraint's ``eq_data`` at construction; MuJoCo 4 has
 12 per constraint (``mjNEQDATA``), so every task fails when it is built there. On such a MuJoCo,
