@@ -10,6 +10,7 @@ pytest.importorskip("metaworld")
 
 from lerobot.envs.configs import MetaworldEnv  # noqa: E402
 from lerobot.envs.factory import make_env  # noqa: E402
+from lerobot.envs.utils import NEW_ROLLOUT_OPTION  # noqa: E402
 
 from lerobot_primenet.envs import MetaworldSmallEnv  # noqa: E402
 from lerobot_primenet.tasks import get_task  # noqa: E402
@@ -60,7 +61,7 @@ def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():
     env = vec.envs[0].unwrapped
     try:
         for seed in range(3):
-            vec.reset(seed=[seed])
+            vec.reset(seed=[seed], options={NEW_ROLLOUT_OPTION: True})  # as each rollout of lerobot-eval
             success = False
             for _ in range(200):
                 action = np.clip(env.expert_policy.get_action(env._env._get_obs()), -1.0, 1.0)

@@ -12,10 +12,16 @@ from lerobot_primenet.envs import MujocoPOMDPEnv
 from lerobot_primenet.tasks import TASKS
 
 
+def first_vector_env(envs: dict):
+    """The first task's vector env of ``create_envs``' {suite: {task: env}} (a MetaWorld suite is a task
+    group, the other env types' their type)."""
+    return next(iter(envs.values()))[0]
+
+
 @pytest.mark.parametrize("env_type", sorted(TASKS))
 def test_every_plugin_env_type_builds_frozen_sub_envs(env_type):
     env_cfg = EnvConfig.get_choice_class(env_type)()
-    vec = make_env(env_cfg, n_envs=2)[env_type][0]
+    vec = first_vector_env(make_env(env_cfg, n_envs=2))
     try:
         assert all(isinstance(env, FreezeAfterEpisodeEnd) for env in vec.envs)
     finally:
@@ -51,7 +57,7 @@ def test_a_finished_sub_env_replays_its_end_with_no_reward_until_the_next_rollou
 def test_async_workers_build_the_plugin_env_types(env_type):
     """lerobot-train evaluates in an AsyncVectorEnv: its fresh worker processes find the plugin's gym ids."""
     env_cfg = EnvConfig.get_choice_class(env_type)()
-    vec = env_cfg.create_envs(n_envs=2, use_async_envs=True)[env_type][0]
+    vec = first_vector_env(env_cfg.create_envs(n_envs=2, use_async_envs=True))
     try:
         vec.reset(seed=[0, 1], options={NEW_ROLLOUT_OPTION: True})
         _, reward, _, _, _ = vec.step(vec.action_space.sample())

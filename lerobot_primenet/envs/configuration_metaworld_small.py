@@ -17,6 +17,7 @@ import gymnasium as gym
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs import EnvConfig
 from lerobot.envs.configs import MetaworldEnv
+from lerobot.envs.utils import freeze_after_episode_end
 
 IMAGE_KEYS = ("pixels/top", "top")  # the image feature of obs_type pixels_agent_pos / pixels
 GYM_ID = "lerobot_primenet/MetaworldSmall-v0"  # one env of one task (the recorder's); built lazily
@@ -66,7 +67,8 @@ class MetaworldSmallEnv(MetaworldEnv):
 
     def create_envs(self, n_envs: int, use_async_envs: bool = False):
         """``{task group: {task index: vector env}}`` as LeRobot's ``metaworld`` type builds it, of
-        :class:`~lerobot_primenet.envs.metaworld_small.SmallMetaworldEnv`."""
+        :class:`~lerobot_primenet.envs.metaworld_small.SmallMetaworldEnv`; as the plugin's other env types,
+        a finished sub-env is frozen until the rollout's next seeded reset (:mod:`.vector_envs`)."""
         from lerobot.envs.metaworld import DIFFICULTY_TO_TASKS, TASK_DESCRIPTIONS
 
         from .metaworld_small import SmallMetaworldEnv
@@ -76,7 +78,10 @@ class MetaworldSmallEnv(MetaworldEnv):
         groups = [t.strip() for t in (self.task or "").split(",") if t.strip()]
         if not groups:
             raise ValueError("`env.task` must name a MetaWorld task (e.g. push-v3) or difficulty group.")
-        vector = gym.vector.AsyncVectorEnv if use_async_envs and n_envs > 1 else gym.vector.SyncVectorEnv
+        if use_async_envs and n_envs > 1:  # fresh workers import the plugin, which registers its gym ids
+            vector = partial(gym.vector.AsyncVectorEnv, context="forkserver")
+        else:
+            vector = gym.vector.SyncVectorEnv
         out: dict[str, dict[int, gym.vector.VectorEnv]] = {}
         for group in groups:
             tasks = DIFFICULTY_TO_TASKS.get(group, [group])
@@ -88,7 +93,9 @@ class MetaworldSmallEnv(MetaworldEnv):
                 )
             options = {k: v for k, v in self.gym_kwargs.items() if k != "task"}
             out[group] = {
-                i: vector([partial(SmallMetaworldEnv, task=task, **options)] * n_envs)
+                i: vector(
+                    [freeze_after_episode_end(partial(SmallMetaworldEnv, task=task, **options))] * n_envs
+                )
                 for i, task in enumerate(tasks)
             }
         return out
