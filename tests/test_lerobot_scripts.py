@@ -148,3 +148,62 @@ def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_ev
     report = json.loads(out[out.index("{") :])
     assert 0.0 <= report["dox_flip_to_brake_fraction"] <= 1.0 and report["samples"] == 16
     assert report["probe_r2_speed_from_embedding"] <= 1.0
+
+
+@pytest.mark.slow  # records, trains and evaluates with rendering
+def test_metaworld_image_policy_trains_with_lerobot_train_and_evaluates_in_lerobot_eval(
+    tmp_path, monkeypatch
+):
+    """PrimeNet on a tiny scripted push-v3 recording (frames + hand state, 2-frame history) through
+    `lerobot-train`, then one short `lerobot-eval` episode in the `metaworld_small` env type."""
+    pytest.importorskip("metaworld")
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.datasets.recording import expert_actor
+    from lerobot_primenet.envs import MetaworldSmallEnv
+    from lerobot_primenet.tasks import get_task
+
+    env_cfg = MetaworldSmallEnv(task="push-v3", image_size=32)
+    expert = get_task(env_cfg).expert(env_cfg)
+    record_dataset(env_cfg, expert_actor(expert), "test/push", tmp_path / "dataset", 80, seed=0)
+    monkeypatch.chdir(tmp_path)
+    lerobot_script(
+        monkeypatch,
+        "lerobot-train",
+        [
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--policy.image_encoder_channels=[16,16]",
+            "--dataset.repo_id=test/push",
+            f"--dataset.root={tmp_path / 'dataset'}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=3",
+            "--batch_size=4",
+            "--save_freq=3",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'train'}",
+        ],
+    )
+    checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
+    features = json.loads((checkpoint / "config.json").read_text())["input_features"]
+    assert features["observation.image"]["shape"] == [3, 32, 32] and features["observation.state"][
+        "shape"
+    ] == [4]
+    lerobot_script(
+        monkeypatch,
+        "lerobot-eval",
+        [
+            f"--policy.path={checkpoint}",
+            "--policy.device=cpu",
+            "--env.type=metaworld_small",
+            "--env.task=push-v3",
+            "--env.image_size=32",
+            "--env.episode_length=10",
+            "--eval.n_episodes=1",
+            "--eval.batch_size=1",
+            f"--output_dir={tmp_path / 'eval'}",
+        ],
+    )
+    overall = json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]
+    assert overall["n_episodes"] == 1 and overall["pc_success"] == 0.0  # 10 steps of 3 training steps

@@ -81,9 +81,23 @@ def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():
         vec.close()
 
 
+def test_an_episode_is_cut_at_the_configured_length():
+    vec = _vector(image_size=16, episode_length=5)
+    try:
+        assert vec.call("_max_episode_steps") == (5,)  # the length lerobot-eval's rollout runs
+        vec.reset(seed=[0])
+        truncated = [vec.step(np.zeros((1, 4), dtype=np.float32))[3][0] for _ in range(5)]
+        assert truncated == [False] * 4 + [True]
+        assert vec.envs[0].unwrapped.episode_log == [{"is_success": False, "steps": 5}]
+    finally:
+        vec.close()
+
+
 def test_bad_settings_are_clear_errors():
     with pytest.raises(ValueError, match="image_size"):
         MetaworldSmallEnv(image_size=4)
+    with pytest.raises(ValueError, match="episode_length"):
+        MetaworldSmallEnv(episode_length=501)  # MetaWorld's tasks stop at 500
     with pytest.raises(ValueError, match="Unknown MetaWorld task"):
         make_env(MetaworldSmallEnv(task="push-v9"), n_envs=1)
 
@@ -107,3 +121,23 @@ def test_the_scripted_expert_records_a_lerobot_dataset_with_image_state_and_full
     assert float(sample["action"].abs().max()) <= 1.0
     with pytest.raises(ValueError, match="one MetaWorld task"):
         get_task(env_cfg).recording(MetaworldSmallEnv(task="easy"))
+
+
+def test_the_perception_probe_predicts_the_hand_velocity_object_and_goal(tmp_path):
+    from lerobot_primenet.bench.perception_probe import ProbeConfig, run_probe
+    from lerobot_primenet.datasets import record_dataset
+    from lerobot_primenet.datasets.recording import expert_actor
+
+    env_cfg = MetaworldSmallEnv(task="push-v3", image_size=32)
+    expert = get_task(env_cfg).expert(env_cfg)
+    record_dataset(env_cfg, expert_actor(expert), "local/push", tmp_path / "push", 240, seed=0)
+    cfg = ProbeConfig(dataset_root=str(tmp_path / "push"), repo_id="local/push", history=2, steps=3)
+    cfg.encoder_channels = [8, 8]
+    result = run_probe(cfg)
+    assert result["env_type"] == "metaworld_small" and result["shortcuts"] == [
+        "hand_velocity",
+        "previous_action",
+    ]
+    for scores in result["r2"].values():
+        assert list(scores) == ["hand_velocity", "previous_action", "object_position", "goal_position"]
+        assert all(0.0 <= v <= 1.0 for v in scores.values())

@@ -7,7 +7,7 @@ import PIL.Image
 import pytest
 import torch
 
-from lerobot_primenet.bench.perception_probe import TARGETS, ProbeConfig, r2, run_probe
+from lerobot_primenet.bench.perception_probe import ProbeConfig, r2, run_probe
 from lerobot_primenet.envs.urban_driving_spec import IMAGE_KEY, PRIVILEGED_FEATURES
 
 
@@ -50,10 +50,18 @@ def test_r2_is_one_for_a_perfect_fit_and_clipped_at_zero():
 
 def test_the_stack_reads_the_speed_a_single_frame_cannot(tmp_path):
     moving_block_recording(tmp_path / "blocks")
-    cfg = ProbeConfig(dataset_root=str(tmp_path / "blocks"), repo_id="test/blocks", history=2, steps=150)
+    cfg = ProbeConfig(
+        dataset_root=str(tmp_path / "blocks"),
+        repo_id="test/blocks",
+        env_type="urban_driving",
+        history=2,
+        steps=150,
+    )
     result = run_probe(cfg)
+    assert result["shortcuts"] == ["speed", "previous_action"]
     for scores in result["r2"].values():
-        assert set(scores) == set(TARGETS) and all(0.0 <= v <= 1.0 for v in scores.values())
+        assert list(scores) == ["speed", "previous_action", "light_state", "gap_ahead"]
+        assert all(0.0 <= v <= 1.0 for v in scores.values())
     assert result["r2"]["stack"]["speed"] > 0.6
     assert result["r2"]["stack"]["speed"] > result["r2"]["single_frame"]["speed"] + 0.3
     assert result["r2"]["stack"]["light_state"] < 0.2  # noise in this recording: nothing to read
@@ -65,6 +73,7 @@ def test_probe_runs_on_a_driving_recording(tmp_path):
 
     record_driving(tmp_path / "d", "local/d", frames=60, episode_length=15)
     result = run_probe(ProbeConfig(dataset_root=str(tmp_path / "d"), repo_id="local/d", steps=5))
+    assert result["env_type"] == "urban_driving"  # read from the recording
     assert result["held_out_windows"] > 0
     assert all(0.0 <= v <= 1.0 for scores in result["r2"].values() for v in scores.values())
 
@@ -72,9 +81,21 @@ def test_probe_runs_on_a_driving_recording(tmp_path):
 def test_small_frames_take_the_policies_shallower_encoder(tmp_path):
     """A frame too small for three convolutions is probed with the channels its policies use."""
     moving_block_recording(tmp_path / "small", episodes=4, length=10, size=24)
-    cfg = ProbeConfig(dataset_root=str(tmp_path / "small"), repo_id="test/blocks", history=2, steps=5)
+    cfg = ProbeConfig(
+        dataset_root=str(tmp_path / "small"),
+        repo_id="test/blocks",
+        env_type="urban_driving",
+        history=2,
+        steps=5,
+    )
     with pytest.raises(ValueError, match="too small for the CNN encoder"):
         run_probe(cfg)
     cfg.encoder_channels = [32, 64]
     result = run_probe(cfg)
     assert all(0.0 <= v <= 1.0 for scores in result["r2"].values() for v in scores.values())
+
+
+def test_a_recording_that_is_not_the_plugins_names_what_is_missing(tmp_path):
+    moving_block_recording(tmp_path / "blocks", episodes=4, length=5)
+    with pytest.raises(FileNotFoundError, match="not recorded by lerobot_primenet"):
+        run_probe(ProbeConfig(dataset_root=str(tmp_path / "blocks"), repo_id="test/blocks", steps=1))

@@ -2,20 +2,22 @@
 
     python eval/perception_probe.py --dataset_root=data/driving --repo_id=local/driving
 
-On a driving recording (frames plus the privileged ``expert.state`` the recorder stores beside them) a
-small CNN regressor is trained from the frame stack a policy sees (``history`` frames, channel-stacked)
-and, separately, from the last frame alone, to predict at once:
+On a recording with privileged labels (frames plus the ``expert.state`` the recorder stores beside them:
+``urban_driving``, ``metaworld_small``) a small CNN regressor is trained from the frame stack a policy sees
+(``history`` frames, channel-stacked) and, separately, from the last frame alone, to predict at once:
 
-* the ego speed and the previous action: what a history policy can read off the motion between frames,
-  the copycat shortcut's inputs;
-* the light state ahead and the gap to the car ahead: the causes of the expert's speed.
+* the previous action and the env type's motion targets (driving: the ego speed; MetaWorld: the hand's
+  velocity): what a history policy can read off the motion between frames, the copycat shortcut's inputs;
+* the env type's causes of the expert's action (driving: the light state ahead and the gap to the car
+  ahead; MetaWorld: the object's and the goal's positions).
 
-Each input's held-out R² per target is reported (episodes split, never frames, so held-out windows are
-unseen routes), clipped at 0 (no better than predicting the held-out mean). The shortcut is easy where
-speed and the previous action are predictable from the stack far beyond the single frame while the causes
-are not; a camera-like frame should make the causes the harder part. The regressor is the policies'
-own small CNN (:class:`~lerobot_primenet.common.backbones.ImageEncoder`) with a linear head, trained
-with Adam on standardised targets.
+The targets are the env type's :meth:`~lerobot_primenet.tasks.Task.probe_targets`. Each input's held-out
+R² per target is reported (episodes split, never frames, so held-out windows are unseen episodes), clipped
+at 0 (no better than predicting the held-out mean). The shortcut is easy where the motion targets are
+predictable from the stack far beyond the single frame while the causes are not; a frame that hides a cause
+(too small to show the goal, say) shows as a cause near 0 from either input. The regressor is the policies'
+own small CNN (:class:`~lerobot_primenet.common.backbones.ImageEncoder`) with a linear head, trained with
+Adam on standardised targets.
 """
 
 from __future__ import annotations
@@ -34,26 +36,22 @@ from tqdm import trange
 from ..common.backbones import ImageEncoder
 from ..common.provenance import write_stamped_result
 from ..common.tables import markdown_lines
-from ..envs.urban_driving_spec import IMAGE_KEY, PRIVILEGED_FEATURES
+from ..datasets.recording import read_recording_info
 from ..fast_data import InMemoryWindows
+from ..tasks import Task, get_task
 from ..tasks.urban_driving import EXPERT_STATE_KEY
 
-# target name -> index into expert.state (None: the previous action, from the action column)
-TARGETS = {
-    "speed": PRIVILEGED_FEATURES.index("speed"),
-    "previous_action": None,
-    "light_state": PRIVILEGED_FEATURES.index("light_state"),
-    "gap_ahead": PRIVILEGED_FEATURES.index("leader_gap"),
-}
-SHORTCUT_TARGETS = ("speed", "previous_action")
+PREVIOUS_ACTION = "previous_action"  # a target of every env type: the action column one frame back
 
 
 @dataclass
 class ProbeConfig:
     """Which recording to probe, and how hard to train the regressor."""
 
-    dataset_root: str = ""  # a driving recording (LeRobotDataset v3 with expert.state)
+    dataset_root: str = ""  # a recording with expert.state (LeRobotDataset v3)
     repo_id: str = "local/driving"
+    # the env type whose probe targets are predicted; None = the recording's (meta/primenet_recording.json)
+    env_type: str | None = None
     history: int = 7  # frames in the stack (the benchmark's n_obs_steps)
     held_out: float = 0.25  # share of episodes held out (the last ones)
     steps: int = 1500  # Adam steps per input
@@ -65,16 +63,30 @@ class ProbeConfig:
     results: str | None = None  # table folder; None = eval/results/perception_probe_<dataset folder>
 
 
-def targets_of(windows: InMemoryWindows) -> dict[str, torch.Tensor]:
-    """Per frame: each target's value and whether it exists (the first frame of an episode has no
-    previous action)."""
+def shortcut_names(task: Task) -> tuple[str, ...]:
+    """The probe's shortcut targets of an env type: its motion targets and the previous action."""
+    return (*task.probe_shortcuts, PREVIOUS_ACTION)
+
+
+def targets_of(windows: InMemoryWindows, task: Task) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+    """Per frame, each target's value (shortcuts first), and whether every target exists there (the first
+    frame of an episode has no previous action)."""
     state, action = windows.columns[EXPERT_STATE_KEY], windows.columns["action"]
     episode = windows.columns["episode_index"].view(-1)
     first = torch.ones_like(episode, dtype=torch.bool)
     first[1:] = episode[1:] != episode[:-1]
-    previous = torch.roll(action, 1, dims=0)
-    values = {name: state[:, i : i + 1] if i is not None else previous for name, i in TARGETS.items()}
-    return {**values, "valid": ~first}
+    task_targets = task.probe_targets(state)
+    values = {PREVIOUS_ACTION: torch.roll(action, 1, dims=0), **task_targets}
+    order = [*shortcut_names(task), *(n for n in task_targets if n not in task.probe_shortcuts)]
+    return {name: values[name] for name in order}, ~first
+
+
+def image_key_of(dataset: LeRobotDataset) -> str:
+    """The recording's one camera feature."""
+    keys = [k for k, f in dataset.meta.features.items() if f["dtype"] in ("image", "video")]
+    if len(keys) != 1:
+        raise ValueError(f"The perception probe reads one camera feature; {dataset.root} has {keys}.")
+    return keys[0]
 
 
 def r2(predicted: torch.Tensor, actual: torch.Tensor) -> float:
@@ -91,7 +103,7 @@ def probe_input(
 ) -> dict:
     """Held-out R² per target of a CNN regressor trained at ``train`` on ``frames(indices)`` (B, C, H, W)."""
     torch.manual_seed(cfg.seed)
-    names = list(TARGETS)
+    names = list(targets)
     y = torch.cat([targets[n] for n in names], dim=1).float()
     widths = [targets[n].shape[1] for n in names]
     mean, std = y[train].mean(0), y[train].std(0).clamp_min(1e-6)
@@ -117,27 +129,31 @@ def probe_input(
 def run_probe(cfg: ProbeConfig) -> dict:
     """R² per input (``stack``, ``single_frame``) and target on the held-out episodes of the recording."""
     dataset = LeRobotDataset(cfg.repo_id, root=cfg.dataset_root)
-    if EXPERT_STATE_KEY not in dataset.meta.features or IMAGE_KEY not in dataset.meta.features:
+    if EXPERT_STATE_KEY not in dataset.meta.features:
         raise ValueError(
-            f"{cfg.dataset_root} needs {IMAGE_KEY!r} and {EXPERT_STATE_KEY!r}: record it in urban_driving."
+            f"{cfg.dataset_root} has no {EXPERT_STATE_KEY!r} to probe for: record it with the plugin's "
+            "recorder in an env type that stores it (urban_driving, metaworld_small)."
         )
+    image_key = image_key_of(dataset)
+    task = get_task(cfg.env_type or read_recording_info(cfg.dataset_root)["env_type"])
     fps = dataset.meta.fps
-    windows = InMemoryWindows(dataset, {IMAGE_KEY: [i / fps for i in range(1 - cfg.history, 1)]})
-    targets = targets_of(windows)
+    windows = InMemoryWindows(dataset, {image_key: [i / fps for i in range(1 - cfg.history, 1)]})
+    targets, valid = targets_of(windows, task)
     episodes = windows.columns["episode_index"].view(-1)
     held = episodes >= np.quantile(episodes.unique().numpy(), 1 - cfg.held_out)
-    valid = targets["valid"]
     train, test = torch.where(valid & ~held)[0], torch.where(valid & held)[0]
     if len(train) == 0 or len(test) == 0:
         raise ValueError(f"{cfg.dataset_root}: too few episodes to hold out {cfg.held_out:.0%} of them.")
 
     def stack(indices):  # (B, history * C, H, W): the frames a history policy sees, channel-stacked
-        return windows.batch(indices)[IMAGE_KEY].flatten(1, 2)
+        return windows.batch(indices)[image_key].flatten(1, 2)
 
     def last_frame(indices):
-        return windows.batch(indices)[IMAGE_KEY][:, -1]
+        return windows.batch(indices)[image_key][:, -1]
 
     return {
+        "env_type": task.env_type,
+        "shortcuts": list(shortcut_names(task)),
         "frames": len(episodes),
         "train_windows": len(train),
         "held_out_windows": len(test),
@@ -156,15 +172,15 @@ def _channels_note(cfg: ProbeConfig) -> str:
 def main(argv: list[str] | None = None) -> str:
     cfg = draccus.parse(ProbeConfig, args=argv)
     if not cfg.dataset_root:
-        raise ValueError("--dataset_root is required: a driving recording.")
+        raise ValueError("--dataset_root is required: a recording with expert.state.")
     torch.set_num_threads(1)
     result = run_probe(cfg)
-    names = list(TARGETS)
+    names = list(result["r2"]["stack"])
     lines = [
         f"Perception probe of `{cfg.dataset_root}`: held-out R² (clipped at 0) of a small-CNN regressor, "
         f"{result['train_windows']} training and {result['held_out_windows']} held-out windows "
         f"({cfg.held_out:.0%} of the episodes), {cfg.steps} Adam steps per input{_channels_note(cfg)}. Shortcut inputs: "
-        f"{', '.join(SHORTCUT_TARGETS)}; causes: the rest.",
+        f"{', '.join(result['shortcuts'])}; causes: the rest.",
         "",
     ]
     rows = [

@@ -19,6 +19,7 @@ from lerobot.envs import EnvConfig
 from lerobot.envs.configs import MetaworldEnv
 from lerobot.envs.utils import freeze_after_episode_end
 
+MAX_EPISODE_LENGTH = 500  # MetaWorld's max_path_length: its tasks cannot step further
 IMAGE_KEYS = ("pixels/top", "top")  # the image feature of obs_type pixels_agent_pos / pixels
 GYM_ID = "lerobot_primenet/MetaworldSmall-v0"  # one env of one task (the recorder's); built lazily
 
@@ -33,9 +34,12 @@ class MetaworldSmallEnv(MetaworldEnv):
         image_size: side of the square frames [px] (LeRobot's stock type: 480).
         shadows: draw the shadow map (off: faster, and no cast shadow to read the scene from).
         anti_aliasing: offscreen multisampling (off: faster; edges are a pixel sharp).
+        episode_length: steps before an episode is cut short, at most MetaWorld's 500 (the length LeRobot's
+            stock type always runs, whatever its ``episode_length`` says).
     """
 
     task: str = "push-v3"
+    episode_length: int = MAX_EPISODE_LENGTH
     image_size: int = 64
     shadows: bool = False
     anti_aliasing: bool = False
@@ -43,6 +47,11 @@ class MetaworldSmallEnv(MetaworldEnv):
     def __post_init__(self):
         if self.image_size < 8:
             raise ValueError(f"`env.image_size` must be at least 8 pixels, got {self.image_size}.")
+        if not 1 <= self.episode_length <= MAX_EPISODE_LENGTH:
+            raise ValueError(
+                f"`env.episode_length` must be in [1, {MAX_EPISODE_LENGTH}] (MetaWorld's limit), got "
+                f"{self.episode_length}."
+            )
         super().__post_init__()
         for key in IMAGE_KEYS:
             if key in self.features:
@@ -61,6 +70,7 @@ class MetaworldSmallEnv(MetaworldEnv):
             "task": self.task,
             "obs_type": self.obs_type,
             "image_size": self.image_size,
+            "episode_length": self.episode_length,
             "shadows": self.shadows,
             "anti_aliasing": self.anti_aliasing,
         }

@@ -73,6 +73,7 @@ class SmallMetaworldEnv(MetaworldEnv):
         self,
         task: str,
         image_size: int = 64,
+        episode_length: int = 500,
         shadows: bool = False,
         anti_aliasing: bool = False,
         camera_name: str = "corner2",
@@ -90,6 +91,7 @@ class SmallMetaworldEnv(MetaworldEnv):
             visualization_height=image_size,
         )
         self.image_size, self.shadows, self.anti_aliasing = image_size, shadows, anti_aliasing
+        self._max_episode_steps = episode_length  # lerobot-eval's rollout length; step() truncates there
         # (success, steps) of every episode started by a *seeded* reset, as LeRobot's evaluation starts the
         # episodes it counts (the reset the base class does after an episode ends is not seeded)
         self.episode_log: list[dict] = []
@@ -120,6 +122,7 @@ class SmallMetaworldEnv(MetaworldEnv):
         logging, self._steps = self._logging, self._steps + 1
         steps = self._steps
         observation, reward, terminated, truncated, info = super().step(action)
+        truncated = truncated or (steps >= self._max_episode_steps and not terminated)
         info["true_observation"] = np.asarray(formatted[0], dtype=np.float32)
         if logging and (terminated or truncated):
             self.episode_log.append({"is_success": bool(info["is_success"]), "steps": steps})

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from lerobot.envs import EnvConfig
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclass
@@ -47,6 +50,9 @@ class Task:
     suite_metrics: ClassVar[dict[str, tuple[str, int]]] = {}
     # keyword arguments of ``diagnostics.run_diagnostics`` for this env type's datasets
     diagnostics_options: ClassVar[dict] = {}
+    # the perception probe's targets (``probe_targets``) that the copycat shortcut reads off motion between
+    # frames; the rest are the causes of the expert's action (the previous action is always a shortcut)
+    probe_shortcuts: ClassVar[tuple[str, ...]] = ()
 
     def recording(self, env_cfg: EnvConfig, use_videos: bool = False) -> RecordingEnv:
         """The env of ``env_cfg`` (no rendering) with the dataset layout its rollouts are recorded in."""
@@ -92,6 +98,13 @@ class Task:
     def suite_metric(self, summary: dict, key: str) -> float:
         """Metric ``key`` (of ``suite_metrics``) of one suite's evaluation summary."""
         return summary[key]
+
+    def probe_targets(self, expert_state: torch.Tensor) -> dict[str, torch.Tensor]:
+        """What the perception probe (``bench.perception_probe``) predicts from the frames, by name: (N, k)
+        columns computed from a recording's privileged ``expert.state`` (N, D)."""
+        raise NotImplementedError(
+            f"{self.env_type} recordings have no privileged state for the perception probe to predict."
+        )
 
     def setting(self, env_cfg: EnvConfig, suites: list[str]) -> tuple[str, str]:
         """(scene, observation) of a benchmark in ``env_cfg`` scored over ``suites``, as a results page's

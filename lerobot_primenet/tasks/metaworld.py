@@ -17,6 +17,7 @@ ACTION_NAMES = ["dx", "dy", "dz", "grip"]
 # MetaWorld v3's full state: hand xyz and gripper, two objects' position and quaternion, the previous
 # frame's copy of those 18, and the goal position
 FULL_STATE_DIM = 39
+HAND, PREVIOUS_HAND, OBJECT, GOAL = slice(0, 3), slice(18, 21), slice(4, 7), slice(36, 39)
 
 
 class ScriptedExpert:
@@ -36,6 +37,7 @@ class ScriptedExpert:
 class MetaworldTask(Task):
     env_type = "metaworld_small"
     benchmark_fields = ("task", "image_size")
+    probe_shortcuts = ("hand_velocity",)
 
     def recording(self, env_cfg: MetaworldSmallEnv, use_videos: bool = False) -> RecordingEnv:
         from lerobot.envs.metaworld import DIFFICULTY_TO_TASKS
@@ -90,6 +92,15 @@ class MetaworldTask(Task):
             raise RuntimeError(f"{len(episodes)} episode logs for {n_episodes} evaluated episodes.")
         steps = [e["steps"] for e in episodes if e["is_success"]]
         return {"steps_to_success": float(np.mean(steps)) if steps else None}
+
+    def probe_targets(self, expert_state):
+        """The hand's displacement over the last step (motion: what a frame stack adds) and what the
+        scripted policy acts on and a frame must show: the first object's position and the goal's."""
+        return {
+            "hand_velocity": expert_state[:, HAND] - expert_state[:, PREVIOUS_HAND],
+            "object_position": expert_state[:, OBJECT],
+            "goal_position": expert_state[:, GOAL],
+        }
 
     def setting(self, env_cfg: MetaworldSmallEnv, suites: list[str]) -> tuple[str, str]:
         return env_cfg.task, f"{env_cfg.image_size}x{env_cfg.image_size} frames + hand state"

@@ -74,6 +74,7 @@ class UrbanDrivingTask(Task):
     suite_metrics = NOCRASH_METRICS
     # the copycat diagnostics' speed (from the privileged state) and brake (the action's accel dimension)
     diagnostics_options = {"accel_index": 1, "speed_key": EXPERT_STATE_KEY}
+    probe_shortcuts = ("speed",)
 
     def recording(self, env_cfg: UrbanDrivingEnv, use_videos: bool = False) -> RecordingEnv:
         env = make_env(env_cfg)
@@ -153,6 +154,20 @@ class UrbanDrivingTask(Task):
         if key == "red_lights_per_route":
             return summary["red_light_violations"] / summary["n_episodes"]
         return summary[key]
+
+    def probe_targets(self, expert_state):
+        """The ego speed (what a frame stack shows as motion) and the causes of the expert's speed: the
+        state of the light ahead and the gap to the car ahead."""
+
+        def column(feature: str):
+            i = PRIVILEGED_FEATURES.index(feature)
+            return expert_state[:, i : i + 1]
+
+        return {
+            "speed": column("speed"),
+            "light_state": column("light_state"),
+            "gap_ahead": column("leader_gap"),
+        }
 
     def setting(self, env_cfg: UrbanDrivingEnv, suites: list[str]) -> tuple[str, str]:
         view = "top-down frames" if env_cfg.view == "top" else f"{env_cfg.view}-view frames"
