@@ -141,3 +141,14 @@ def test_the_perception_probe_predicts_the_hand_velocity_object_and_goal(tmp_pat
     for scores in result["r2"].values():
         assert list(scores) == ["hand_velocity", "previous_action", "object_position", "goal_position"]
         assert all(0.0 <= v <= 1.0 for v in scores.values())
+
+
+def test_a_sweep_benchmark_names_the_task_its_length_and_the_image_size():
+    from lerobot_primenet.bench.config import Benchmark
+
+    bench = Benchmark(
+        name="push", env="metaworld_small", task="push-v3", episode_length=200, env_options={"image_size": 48}
+    )
+    env_cfg = bench.env_config()
+    assert isinstance(env_cfg, MetaworldSmallEnv)
+    assert (env_cfg.task, env_cfg.episode_length, env_cfg.image_size) == ("push-v3", 200, 48)

@@ -36,7 +36,7 @@ class ScriptedExpert:
 
 class MetaworldTask(Task):
     env_type = "metaworld_small"
-    benchmark_fields = ("task", "image_size")
+    benchmark_fields = ("task", "episode_length")
     probe_shortcuts = ("hand_velocity",)
 
     def recording(self, env_cfg: MetaworldSmallEnv, use_videos: bool = False) -> RecordingEnv:
