@@ -28,6 +28,23 @@ from ..envs import MujocoPOMDPEnv
 from ..tasks import get_task
 
 
+def single_vector_env(env_cfg: EnvConfig, n_envs: int):
+    """The one vector env of ``env_cfg.create_envs`` (``{suite or task group: {task index: env}}``): a
+    benchmark evaluates one task, so a config naming several (a MetaWorld group) is an error."""
+    envs = [
+        vec
+        for group in env_cfg.create_envs(n_envs=n_envs, use_async_envs=False).values()
+        for vec in group.values()
+    ]
+    if len(envs) != 1:
+        for vec in envs:
+            vec.close()
+        raise ValueError(
+            f"An evaluation runs one task; {env_cfg.type} with these settings builds {len(envs)}."
+        )
+    return envs[0]
+
+
 def evaluate_checkpoint(
     checkpoint: str | Path,
     env_cfg: EnvConfig,
@@ -39,8 +56,7 @@ def evaluate_checkpoint(
     """Returns and success rate over ``n_episodes``, with the env type's own metrics (driving: the NoCrash
     route metrics)."""
     policy, preprocessor, postprocessor = loaded or load_checkpoint(checkpoint)
-    envs = env_cfg.create_envs(n_envs=min(batch_size, n_episodes), use_async_envs=False)
-    env = envs[env_cfg.type][0]
+    env = single_vector_env(env_cfg, min(batch_size, n_episodes))
     env_preprocessor, env_postprocessor = make_env_pre_post_processors(
         env_cfg=env_cfg, policy_cfg=policy.config
     )

@@ -21,6 +21,7 @@ RECORDED_DISTRIBUTIONS = (
     "gymnasium",
     "lerobot",
     "highway-env",
+    "metaworld",
     "stable-baselines3",
     "sbx-rl",
     "jax",
