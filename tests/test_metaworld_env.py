@@ -152,6 +152,7 @@ def test_a_sweep_benchmark_names_the_task_its_length_and_the_image_size():
     env_cfg = bench.env_config()
     assert isinstance(env_cfg, MetaworldSmallEnv)
     assert (env_cfg.task, env_cfg.episode_length, env_cfg.image_size) == ("push-v3", 200, 48)
+    assert bench.suite_names() == ["push-v3"]  # its table reports success per task
 
 
 def test_an_evaluation_takes_one_task_and_names_a_group_as_the_error():

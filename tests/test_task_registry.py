@@ -188,20 +188,35 @@ def test_a_new_task_runs_in_a_sweep_and_is_reported_per_suite(toy_task, tmp_path
                 "demonstrator": "script",
             }
         ],
-        "methods": [{"name": "bc", "policy_type": "bc"}],
+        "methods": [{"name": "vanilla_bc", "policy_type": "bc"}],
     }
     path = tmp_path / "sweep.json"
     path.write_text(json.dumps(config))
     cfg = SweepConfig.load(path)
     bench = cfg.benchmark("toy")
-    assert bench.recording_env_config(cfg.method("bc")) == ToyReachEnv(episode_length=10)
+    assert bench.recording_env_config(cfg.method("vanilla_bc")) == ToyReachEnv(episode_length=10)
 
-    metrics = run.run_one(cfg, "toy", "bc", 0)
+    metrics = run.run_one(cfg, "toy", "vanilla_bc", 0)
     assert set(metrics["levels"]) == {"short", "long"}
     assert metrics["levels"]["short"]["toy_episodes"] == 2
     assert metrics["avg_return"] == np.mean([metrics["levels"][s]["avg_return"] for s in ("short", "long")])
 
     table = aggregate(cfg, path)
-    assert set(table["toy"]["bc"]) >= {"short/pc_success", "long/toy_episodes"}
+    assert set(table["toy"]["vanilla_bc"]) >= {"short/pc_success", "long/toy_episodes"}
     text = (tmp_path / "sweep/table.md").read_text()
     assert "2 episodes per start side" in text and "| long success % |" in text
+
+    # the demonstrator on the runs' held-out episodes: its row and BC's share of it join the table
+    from lerobot_primenet.bench import demonstrator
+
+    record = demonstrator.main([f"--config={path}"])
+    long = record["benchmarks"]["toy"]["suites"]["long"]
+    assert record["benchmarks"]["toy"]["demonstrator"] == "script" and long["n_episodes"] == 2
+    starts = [
+        demonstrator.play(make_env(ToyReachEnv(episode_length=10)), lambda o, i, r: np.zeros(1), 100_000 + k)
+        for k in range(2)
+    ]
+    assert long["pc_success"] == 100.0 and all(not p["is_success"] for p in starts)  # it is the expert acting
+    aggregate(cfg, path)
+    text = (tmp_path / "sweep/table.md").read_text()
+    assert "| demonstrator (script) | " in text and "BC / demonstrator (success %" in text

@@ -37,6 +37,12 @@ BUDGETS = ("steps", "equal_compute", "converged")
 VALIDATION_SEED = 1
 
 
+def evaluation_seed(seed: int) -> int:
+    """The reset seed of a run's first held-out evaluation episode (episode ``i``: this + ``i``), far from
+    every recording's seeds (0, 1, ...)."""
+    return 100_000 + 1000 * seed
+
+
 def benchmark_steps(sweep_steps: int, batch_size: int, frames: int, epochs: int | None) -> int:
     """Gradient steps of a benchmark's runs: ``epochs * ceil(frames / batch_size)``, or the sweep's
     ``steps`` where the benchmark sets no epochs (also for the benchmark dicts of a saved results.json)."""
@@ -51,7 +57,9 @@ class Benchmark:
     pomdp: str = "positions_only"
     frames: int = 20_000  # demonstration transitions (paper: Hopper 20k, HalfCheetah / Ant 10k)
     episode_length: int | None = None  # evaluation and recording time limit; None = the task's
-    demonstrator: str = "shipped"  # "shipped" expert, or "random" (smoke runs only); driving: "rule"
+    # "shipped" expert, or "random" (smoke runs only); another name (driving: "rule", MetaWorld: "scripted")
+    # labels the env type's own privileged expert
+    demonstrator: str = "shipped"
     # name of the shipped expert (lerobot_primenet/experts/shipped/<name>.json); "" = the task's SAC
     # expert (named after the task)
     expert: str = ""

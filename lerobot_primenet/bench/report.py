@@ -16,6 +16,7 @@ from ..common.provenance import provenance
 from ..common.tables import markdown_lines, mean_pm_std
 from ..policies import METHODS
 from .config import Benchmark, SweepConfig, row_name, run_dir
+from .demonstrator import read_demonstrator
 from .model_size import update_model_sizes
 from .stats import seed_std
 from .training_log import diverged_note, final_training_loss
@@ -218,11 +219,12 @@ def suite_entry(bench: Benchmark, metrics: list[dict]) -> dict:
     }
     for suite in suites:
         for key in task.suite_metrics:
-            values = np.array([task.suite_metric(m["levels"][suite], key) for m in metrics])
+            values = np.array([task.suite_metric(m["levels"][suite], key) for m in metrics], dtype=float)
+            known = values[np.isfinite(values)]  # a metric a seed has no value of (NaN) is left out
             entry[f"{suite}/{key}"] = {
-                "mean": float(values.mean()),
-                "std": seed_std(values),
-                "values": values.tolist(),
+                "mean": float(known.mean()) if len(known) else None,
+                "std": seed_std(known),
+                "values": [float(v) if np.isfinite(v) else None for v in values],
             }
     # the plot's single number: the headline metric averaged over suites
     headline = next(iter(task.suite_metrics))
@@ -234,7 +236,7 @@ def suite_entry(bench: Benchmark, metrics: list[dict]) -> dict:
 
 
 def _suite_cell(stat: dict | None, decimals: int) -> str | None:
-    return None if stat is None else f"{stat['mean']:.{decimals}f}"
+    return None if stat is None or stat["mean"] is None else f"{stat['mean']:.{decimals}f}"
 
 
 def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str:
@@ -255,6 +257,14 @@ def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str
             for key in others:
                 row[(suite, key)] = _suite_cell(e.get(f"{suite}/{key}"), task.suite_metrics[key][1])
         rows.append({**row, "train s": f"{e['train_s_mean']:.0f}", "params": _parameters_cell(e)})
+    demonstrated = read_demonstrator(cfg.out).get(bench.name)
+    if demonstrated:  # the expert on the same held-out episodes (bench.demonstrator)
+        row = {"method": f"demonstrator ({demonstrated['demonstrator']})"}
+        for suite in suites:
+            for key, (_, decimals) in task.suite_metrics.items():
+                value = _demonstrator_metric(task, demonstrated["suites"][suite], key)
+                row[(suite, key)] = None if value is None else f"{value:.{decimals}f}"
+        rows.append(row)
     header = {
         (suite, key): f"{suite} {title}" if key == headline else title
         for suite in suites
@@ -268,8 +278,38 @@ def render_suite_table(cfg: SweepConfig, bench: Benchmark, results: dict) -> str
         + (f"; {PARAMS_NOTE})" if _has_sizes([results]) else ")"),
         "",
         *markdown_lines(frame),
+        *_suite_headroom(bench, results, demonstrated),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _demonstrator_metric(task, summary: dict, key: str) -> float | None:
+    """Suite metric ``key`` of the demonstrator's summary (success %, return, steps to success); None
+    where the summary has no such metric (the env type's rollout metrics are the policies' alone)."""
+    try:
+        value = task.suite_metric(summary, key)
+    except KeyError:
+        return None
+    return float(value) if np.isfinite(value) else None
+
+
+def _suite_headroom(bench: Benchmark, results: dict, demonstrated: dict | None) -> list[str]:
+    """Vanilla BC's share of the demonstrator's headline metric per suite, where both are known."""
+    bc = results.get(row_name(results, "vanilla_bc"))
+    if not demonstrated or not bc:
+        return []
+    task, headline = bench.env_task, next(iter(bench.env_task.suite_metrics))
+    shares = []
+    for suite in bench.suite_names():
+        expert = _demonstrator_metric(task, demonstrated["suites"][suite], headline)
+        if expert:
+            shares.append(f"{suite} {bc[f'{suite}/{headline}']['mean'] / expert:.2f}")
+    title = task.suite_metrics[headline][0]
+    return (
+        ["", f"BC / demonstrator ({title}; the demonstrator on the same episodes): {', '.join(shares)}."]
+        if shares
+        else []
+    )
 
 
 def training_budget(cfg: SweepConfig, bench: Benchmark) -> str:

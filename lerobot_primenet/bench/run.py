@@ -27,6 +27,7 @@ from .config import (
     SweepConfig,
     dataset_name,
     dataset_root,
+    evaluation_seed,
     run_dir,
     trained_checkpoint,
 )
@@ -308,7 +309,7 @@ def run_one(cfg: SweepConfig, bench_name: str, method_name: str, seed: int) -> d
         prune_checkpoints(out / "train/checkpoints")
     steps = done.get("steps", bench.steps(cfg.steps, cfg.batch_size))
     provenance_fields = {"commit": done["commit"]} if "commit" in done else {}
-    eval_seed = 100_000 + 1000 * seed
+    eval_seed = evaluation_seed(seed)
     env_cfg, suites = bench.evaluation_env_config(method), bench.suite_names()
     if cfg.eval_points == 1 or (method.trainer == "fast_train" and method.budget != "converged"):
         episodes = cfg.eval_episodes

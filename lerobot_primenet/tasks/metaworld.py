@@ -38,6 +38,9 @@ class MetaworldTask(Task):
     env_type = "metaworld_small"
     benchmark_fields = ("task", "episode_length")
     probe_shortcuts = ("hand_velocity",)
+    # a benchmark's one suite is its task, so its table reports success per task
+    suite_label = "task"
+    suite_metrics = {"pc_success": ("success %", 0), "steps_to_success": ("steps to success", 0)}
 
     def recording(self, env_cfg: MetaworldSmallEnv, use_videos: bool = False) -> RecordingEnv:
         from lerobot.envs.metaworld import DIFFICULTY_TO_TASKS
@@ -84,6 +87,14 @@ class MetaworldTask(Task):
                 f"metaworld_small has one expert, MetaWorld's scripted policy (shipped), not {name!r}."
             )
         return ScriptedExpert(env_cfg.task)
+
+    def evaluation_suites(self, env_cfg: MetaworldSmallEnv) -> dict[str, MetaworldSmallEnv]:
+        return {env_cfg.task: env_cfg}
+
+    def suite_metric(self, summary: dict, key: str) -> float:
+        """Steps to success is NaN where no episode succeeded (the table leaves it out of the mean)."""
+        value = summary[key]
+        return float("nan") if value is None else value
 
     def episode_metrics(self, env, n_episodes: int) -> dict:
         """The mean steps to success over the episodes that succeeded (None where none did)."""
