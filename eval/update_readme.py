@@ -59,6 +59,7 @@ STUDY_LABELS = ("short-budget study", "sensitivity study")
 # The README's headline: the paper-protocol sweeps' PrimeNet - BC summaries (MuJoCo table 2, the driving
 # NoCrash table), then the short-budget sweeps' table, (sweep folder, what its columns measure), labelled so.
 PAPER_MUJOCO, PAPER_DRIVING = "paper_mujoco", "paper_driving"
+PAPER_MUJOCO_EXTRA = ("paper_walker2d",)  # sweeps at table 2's protocol on tasks it has no column for
 HEADLINE = (("bench", "return"), ("bench_driving", "success %"))
 REFERENCE, BASELINE = "primenet", "vanilla_bc"
 
@@ -158,6 +159,17 @@ def paper_headline(results: Path) -> list[str]:
             f"The paper-protocol MuJoCo table 2 (`configs/{PAPER_MUJOCO}.json`) is pending: no results yet.",
             "",
         ]
+    for sweep in PAPER_MUJOCO_EXTRA:  # the same protocol on tasks table 2 has no column for
+        data = load_results(results / sweep)
+        extra = paper.protocol_columns(data) if is_sweep(data) else []
+        if extra:
+            lines += [
+                f"The same protocol on a task table 2 has no column for ([`{sweep}`](docs/results/{sweep}.md), "
+                f"`{config_path(data)}`, runs at commit(s) {', '.join(run_commits(data['results']))}):",
+                "",
+                *paper.summary_table(data["results"], extra),
+                "",
+            ]
     driving = load_results(results / PAPER_DRIVING)
     for bench in paper_nocrash.paper_benchmarks(driving) if is_sweep(driving) else []:
         lines += [

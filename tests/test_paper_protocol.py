@@ -291,3 +291,27 @@ def test_a_plugin_policy_reports_its_loss_to_the_plateau_schedule(state_dataset)
     optimizer.step()
     scheduler.step()
     assert scheduler.smoothed == pytest.approx(loss.item())
+
+
+def test_a_protocol_column_table_2_lacks_is_summarised_without_a_paper_ratio():
+    from lerobot_primenet.bench import paper
+
+    row = lambda returns: {"returns": returns, "return_mean": float(np.mean(returns)), "seeds": len(returns)}  # noqa: E731
+    sweep = {
+        "config": {
+            "benchmarks": [
+                {"name": "walker2d_noisy_velocity", "epochs": 1000},
+                {"name": "short", "epochs": 10},
+            ]
+        },
+        "results": {
+            "walker2d_noisy_velocity": {"vanilla_bc": row([1.0, 2.0, 3.0]), "primenet": row([2.0, 3.0, 4.0])},
+            "short": {"vanilla_bc": row([1.0]), "primenet": row([1.0])},
+        },
+    }
+    assert paper.paper_columns(sweep) == []  # not one of table 2's columns
+    assert paper.protocol_columns(sweep) == [
+        "walker2d_noisy_velocity"
+    ]  # the short budget is not the protocol
+    text = "\n".join(paper.summary_table(sweep["results"], ["walker2d_noisy_velocity"]))
+    assert "| walker2d_noisy_velocity | 1.50 | – (no column) | +1 [" in text and "(3 vs 3 seeds)" in text

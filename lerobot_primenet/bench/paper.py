@@ -46,6 +46,18 @@ def paper_columns(sweep: dict) -> list[str]:
     ]
 
 
+def protocol_columns(sweep: dict) -> list[str]:
+    """The benchmarks of a sweep run at the paper's budget (1000 epochs) with PrimeNet and vanilla BC
+    rows, whether or not table 2 has them as a column (Walker2d: the paper's appendix G names it)."""
+    benchmarks = sweep.get("config", {}).get("benchmarks", [])
+    at_protocol = {b["name"] for b in benchmarks if b.get("epochs") == PAPER_EPOCHS}
+    return [
+        bench
+        for bench, rows in sweep["results"].items()
+        if bench in at_protocol and "primenet" in rows and "vanilla_bc" in rows
+    ]
+
+
 def _cell(entry: dict | None) -> str:
     if entry is None:
         return "–"
@@ -94,9 +106,14 @@ def summary_table(results: dict, benches: list[str]) -> list[str]:
     and the verdict it gives."""
     summary = []
     for bench in benches:
-        paper_bc, paper_pn = TABLE2["vanilla_bc"][COLUMNS[bench]][0], TABLE2["primenet"][COLUMNS[bench]][0]
+        row = {"benchmark": bench, "in the paper": "– (no column)"}
+        if bench in COLUMNS:
+            paper_bc, paper_pn = (
+                TABLE2["vanilla_bc"][COLUMNS[bench]][0],
+                TABLE2["primenet"][COLUMNS[bench]][0],
+            )
+            row["in the paper"] = f"{paper_pn / paper_bc:.2f}"
         pn, bc = results[bench].get("primenet"), results[bench].get("vanilla_bc")
-        row = {"benchmark": bench, "in the paper": f"{paper_pn / paper_bc:.2f}"}
         if pn is None or bc is None:
             summary.append({**row, "verdict": "not run yet"})
             continue
