@@ -74,6 +74,30 @@ def test_the_plugin_is_imported_from_where_it_was_installed():
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
 
 
+def train_primenet_briefly(monkeypatch, tmp_path, repo_id: str, policy_flags: list[str]):
+    """Three `lerobot-train` steps of PrimeNet on the dataset at ``tmp_path / "dataset"``; its checkpoint."""
+    lerobot_script(
+        monkeypatch,
+        "lerobot-train",
+        [
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            *policy_flags,
+            f"--dataset.repo_id={repo_id}",
+            f"--dataset.root={tmp_path / 'dataset'}",
+            "--dataset.use_imagenet_stats=false",
+            "--steps=3",
+            "--batch_size=4",
+            "--save_freq=3",
+            "--num_workers=0",
+            "--wandb.enable=false",
+            f"--output_dir={tmp_path / 'train'}",
+        ],
+    )
+    return tmp_path / "train/checkpoints/last/pretrained_model"
+
+
 def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_eval(
     tmp_path, monkeypatch, capsys
 ):
@@ -93,27 +117,9 @@ def test_driving_image_policy_trains_with_lerobot_train_and_drives_in_lerobot_ev
         action_noise_fraction=0.1,
     )
     monkeypatch.chdir(tmp_path)
-    lerobot_script(
-        monkeypatch,
-        "lerobot-train",
-        [
-            "--policy.type=primenet",
-            "--policy.device=cpu",
-            "--policy.push_to_hub=false",
-            "--policy.n_obs_steps=7",
-            "--policy.image_backbone=small_cnn",
-            "--dataset.repo_id=test/drive",
-            f"--dataset.root={tmp_path / 'dataset'}",
-            "--dataset.use_imagenet_stats=false",
-            "--steps=3",
-            "--batch_size=4",
-            "--save_freq=3",
-            "--num_workers=0",
-            "--wandb.enable=false",
-            f"--output_dir={tmp_path / 'train'}",
-        ],
+    checkpoint = train_primenet_briefly(
+        monkeypatch, tmp_path, "test/drive", ["--policy.n_obs_steps=7", "--policy.image_backbone=small_cnn"]
     )
-    checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
     config = json.loads((checkpoint / "config.json").read_text())
     assert config["input_features"]["observation.images.top"]["shape"] == [1, 64, 128]
     lerobot_script(
@@ -166,26 +172,9 @@ def test_metaworld_image_policy_trains_with_lerobot_train_and_evaluates_in_lerob
     expert = get_task(env_cfg).expert(env_cfg)
     record_dataset(env_cfg, expert_actor(expert), "test/push", tmp_path / "dataset", 80, seed=0)
     monkeypatch.chdir(tmp_path)
-    lerobot_script(
-        monkeypatch,
-        "lerobot-train",
-        [
-            "--policy.type=primenet",
-            "--policy.device=cpu",
-            "--policy.push_to_hub=false",
-            "--policy.image_encoder_channels=[16,16]",
-            "--dataset.repo_id=test/push",
-            f"--dataset.root={tmp_path / 'dataset'}",
-            "--dataset.use_imagenet_stats=false",
-            "--steps=3",
-            "--batch_size=4",
-            "--save_freq=3",
-            "--num_workers=0",
-            "--wandb.enable=false",
-            f"--output_dir={tmp_path / 'train'}",
-        ],
+    checkpoint = train_primenet_briefly(
+        monkeypatch, tmp_path, "test/push", ["--policy.image_encoder_channels=[16,16]"]
     )
-    checkpoint = tmp_path / "train/checkpoints/last/pretrained_model"
     features = json.loads((checkpoint / "config.json").read_text())["input_features"]
     assert features["observation.image"]["shape"] == [3, 32, 32] and features["observation.state"][
         "shape"
