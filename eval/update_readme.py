@@ -28,6 +28,7 @@ tests run it).
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -298,8 +299,18 @@ def stock_headline(results: Path) -> str:
 GENERATED = {"headline": headline, "stock": stock_headline}
 
 
-def render(text: str, results: Path) -> str:
-    """``text`` with every results / generated block refilled."""
+ROOT_LINK = re.compile(r"\]\((docs/[^)#]*)")
+
+
+def relative_links(text: str, page: Path, root: Path) -> str:
+    """``text``'s links to ``docs/...`` (written from the repository root) made relative to ``page``."""
+    folder = page.parent.relative_to(root)
+    return ROOT_LINK.sub(lambda m: "](" + os.path.relpath(m.group(1), folder).replace(os.sep, "/"), text)
+
+
+def render(text: str, results: Path, page: Path | None = None, root: Path = ROOT) -> str:
+    """``text`` with every results / generated block refilled; a generated block's links are made
+    relative to ``page`` (the blocks write them from the repository root, as the README reads them)."""
 
     def include(match: re.Match) -> str:
         source = results / match.group("name")
@@ -311,7 +322,10 @@ def render(text: str, results: Path) -> str:
         name = match.group("name")
         if name not in GENERATED:
             raise KeyError(f"Unknown generated block {name!r}; known: {sorted(GENERATED)}.")
-        return match.group(1) + GENERATED[name](results).rstrip() + "\n" + match.group(4)
+        body = GENERATED[name](results).rstrip()
+        if page is not None:
+            body = relative_links(body, page, root)
+        return match.group(1) + body + "\n" + match.group(4)
 
     return GENERATED_BLOCK.sub(generate, BLOCK.sub(include, text))
 
@@ -522,7 +536,7 @@ def hand_written_pages(root: Path) -> list[Path]:
 def expected(root: Path = ROOT) -> dict[Path, str]:
     """Every page this script owns, with the content it should have."""
     results, docs = root / "eval" / "results", root / "docs"
-    out = {page: render(page.read_text(), results) for page in hand_written_pages(root)}
+    out = {page: render(page.read_text(), results, page, root) for page in hand_written_pages(root)}
     for sweep in sweeps(results):
         out[docs / "results" / f"{sweep}.md"] = sweep_page(sweep, results, docs)
     out[docs / "results" / "README.md"] = results_index(results, docs)

@@ -41,6 +41,13 @@ def moving_block_recording(root, episodes: int = 16, length: int = 20, size: int
     return dataset
 
 
+def block_probe(root, steps: int) -> ProbeConfig:
+    """The probe of a moving-block recording, with the driving targets (its state has their layout)."""
+    return ProbeConfig(
+        dataset_root=str(root), repo_id="test/blocks", env_type="urban_driving", history=2, steps=steps
+    )
+
+
 def test_r2_is_one_for_a_perfect_fit_and_clipped_at_zero():
     actual = torch.tensor([[0.0], [1.0], [2.0], [3.0]])
     assert r2(actual, actual) == 1.0
@@ -50,13 +57,7 @@ def test_r2_is_one_for_a_perfect_fit_and_clipped_at_zero():
 
 def test_the_stack_reads_the_speed_a_single_frame_cannot(tmp_path):
     moving_block_recording(tmp_path / "blocks")
-    cfg = ProbeConfig(
-        dataset_root=str(tmp_path / "blocks"),
-        repo_id="test/blocks",
-        env_type="urban_driving",
-        history=2,
-        steps=150,
-    )
+    cfg = block_probe(tmp_path / "blocks", steps=150)
     result = run_probe(cfg)
     assert result["shortcuts"] == ["speed", "previous_action"]
     for scores in result["r2"].values():
@@ -81,13 +82,7 @@ def test_probe_runs_on_a_driving_recording(tmp_path):
 def test_small_frames_take_the_policies_shallower_encoder(tmp_path):
     """A frame too small for three convolutions is probed with the channels its policies use."""
     moving_block_recording(tmp_path / "small", episodes=4, length=10, size=24)
-    cfg = ProbeConfig(
-        dataset_root=str(tmp_path / "small"),
-        repo_id="test/blocks",
-        env_type="urban_driving",
-        history=2,
-        steps=5,
-    )
+    cfg = block_probe(tmp_path / "small", steps=5)
     with pytest.raises(ValueError, match="too small for the CNN encoder"):
         run_probe(cfg)
     cfg.encoder_channels = [32, 64]
