@@ -8,6 +8,7 @@ of the same freshly built policy:
 * ``bare``: pre-made preprocessed batches, the policy's model called directly, MSE on its heads
   (PrimeNet: both), ``loss.backward()``, Adam with torch's CPU default (single-tensor);
 * ``bare_foreach``: the same with ``Adam(foreach=True)``;
+* ``bare_fused``: the same with ``Adam(fused=True)``, the kernel of the plugin's optimizer preset;
 * ``fast_path``: :func:`lerobot_primenet.training.optimization_steps` as ``fast_train`` runs it (batches
   gathered from the in-memory windows, the preprocessor, ``policy.forward``, the preset's optimizer);
 * ``per_step_data``: the same loop with each batch gathered and preprocessed on its own, as the loop did
@@ -80,9 +81,9 @@ def main(argv: list[str] | None = None) -> dict:
     sampler = EpochSampler(len(windows), args.batch_size, torch.Generator().manual_seed(0))
     batches = [preprocessor(windows.batch(sampler.next_indices())) for _ in range(50)]
 
-    def bare(foreach: bool):
+    def bare(**kernel):
         model = copy.deepcopy(policy).train()
-        optimizer = torch.optim.Adam(model.parameters(), lr=args.lr, foreach=foreach)
+        optimizer = torch.optim.Adam(model.parameters(), lr=args.lr, **kernel)
         state = {"i": 0}
 
         def run(steps: int) -> None:
@@ -129,8 +130,9 @@ def main(argv: list[str] | None = None) -> dict:
         return run
 
     loops = {
-        "bare": bare(False),
-        "bare_foreach": bare(True),
+        "bare": bare(foreach=False),
+        "bare_foreach": bare(foreach=True),
+        "bare_fused": bare(fused=True),
         "fast_path": fast(),
         "per_step_data": per_step_data(),
     }
@@ -148,6 +150,7 @@ def main(argv: list[str] | None = None) -> dict:
         "steps_per_s": rates,
         "fast_path_over_bare": rates["fast_path"] / rates["bare"],
         "fast_path_over_bare_foreach": rates["fast_path"] / rates["bare_foreach"],
+        "fast_path_over_bare_fused": rates["fast_path"] / rates["bare_fused"],
         "bare_foreach_over_bare": rates["bare_foreach"] / rates["bare"],
         "fast_path_over_per_step_data": rates["fast_path"] / rates["per_step_data"],
     }
@@ -161,6 +164,7 @@ def main(argv: list[str] | None = None) -> dict:
         "",
         f"fast_path / bare = **{results['fast_path_over_bare']:.2f}**, "
         f"fast_path / bare_foreach = **{results['fast_path_over_bare_foreach']:.2f}**, "
+        f"fast_path / bare_fused = **{results['fast_path_over_bare_fused']:.2f}**, "
         f"bare_foreach / bare = {results['bare_foreach_over_bare']:.2f}, "
         f"fast_path / per_step_data = {results['fast_path_over_per_step_data']:.2f}",
     ]

@@ -68,6 +68,14 @@ def phase_table(profiles: dict[tuple[str, str], dict]) -> pd.DataFrame:
 
 
 def step_rows(step: dict) -> list[dict]:
+    reported = [
+        ("fast_path_over_bare_foreach", "fast path step / bare eager loop with foreach Adam"),
+        (
+            "fast_path_over_bare_fused",
+            "fast path step / bare eager loop with fused Adam (the preset's kernel)",
+        ),
+        ("fast_path_over_per_step_data", "fast path step / the same loop preparing each batch on its own"),
+    ]
     return [
         {
             "target": "fast path step / bare eager loop (torch's default Adam)",
@@ -75,23 +83,10 @@ def step_rows(step: dict) -> list[dict]:
             "measured": f"{step['fast_path_over_bare']:.2f}",
             "where": "step_speed.md",
         },
-        {
-            "target": "fast path step / bare eager loop with foreach Adam",
-            "bar": "(reported)",
-            "measured": f"{step['fast_path_over_bare_foreach']:.2f}",
-            "where": "step_speed.md",
-        },
         *(
-            [
-                {
-                    "target": "fast path step / the same loop preparing each batch on its own",
-                    "bar": "(reported)",
-                    "measured": f"{step['fast_path_over_per_step_data']:.2f}",
-                    "where": "step_speed.md",
-                }
-            ]
-            if "fast_path_over_per_step_data" in step
-            else []
+            {"target": target, "bar": "(reported)", "measured": f"{step[key]:.2f}", "where": "step_speed.md"}
+            for key, target in reported
+            if key in step
         ),
     ]
 

@@ -85,16 +85,19 @@ def use_multi_tensor_kernels(optimizer: torch.optim.Optimizer) -> None:
 
 
 def match_saved_kernels(optimizer: torch.optim.Optimizer, training_state_dir: Path) -> None:
-    """Give the optimizer's param groups the kernel choice (``foreach``) of the state saved in
+    """Give the optimizer's param groups the kernel choice (``foreach``, ``fused``) of the state saved in
     ``training_state_dir``, before LeRobot's loader reads it into them: the loader requires every saved
-    value to have the type the optimizer has, and checkpoints hold either torch's default (None) or the
-    multi-tensor choice (True) of :func:`use_multi_tensor_kernels`."""
+    value to have the type the optimizer has, and checkpoints hold torch's default (None), the
+    multi-tensor choice of :func:`use_multi_tensor_kernels` or the fused kernel
+    (:class:`~lerobot_primenet.common.optimizers.FusedAdamConfig`). A resumed run so keeps its kernel
+    and with it its arithmetic."""
     saved_path = training_state_dir / OPTIMIZER_PARAM_GROUPS
     if not saved_path.is_file():
         return
     for group, saved in zip(optimizer.param_groups, json.loads(saved_path.read_text()), strict=False):
-        if "foreach" in saved and "foreach" in group:
-            group["foreach"] = saved["foreach"]
+        for kernel in ("foreach", "fused"):
+            if kernel in saved and kernel in group:
+                group[kernel] = saved[kernel]
 
 
 def without_redundant_checks(preprocessor):

@@ -143,7 +143,8 @@ def test_the_readme_stock_table_gives_each_rows_framing_gap_and_compute(tmp_path
 def test_a_generated_block_on_a_docs_page_links_from_that_page(tmp_path):
     relative_links = runpy.run_path(str(REPO / "eval/update_readme.py"))["relative_links"]
     text = "[a](docs/results/bench.md) [b](docs/benchmarks.md#budget-rules) [c](https://x.org/docs/y)"
-    assert relative_links(text, tmp_path / "README.md", tmp_path) == text  # the root page reads them as written
+    # the root page reads them as written
+    assert relative_links(text, tmp_path / "README.md", tmp_path) == text
     page = tmp_path / "docs/policies/stock.md"
     assert relative_links(text, page, tmp_path) == (
         "[a](../results/bench.md) [b](../benchmarks.md#budget-rules) [c](https://x.org/docs/y)"

@@ -60,6 +60,44 @@ def test_every_method_trains_and_evaluates_on_a_hopper_pomdp_dataset_through_ler
     assert json.loads((tmp_path / "eval/eval_info.json").read_text())["overall"]["n_episodes"] == 1
 
 
+def test_lerobot_train_saves_the_fused_adam_preset_and_resumes_with_it(
+    tmp_path, monkeypatch, hopper_pomdp_dataset
+):
+    monkeypatch.chdir(tmp_path)
+    common = [
+        "--batch_size=8",
+        "--save_freq=2",
+        "--env_eval_freq=0",
+        "--num_workers=0",
+        "--wandb.enable=false",
+    ]
+    lerobot_script(
+        monkeypatch,
+        "lerobot-train",
+        [
+            "--policy.type=primenet",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--dataset.repo_id=test/tiny",
+            f"--dataset.root={hopper_pomdp_dataset}",
+            "--steps=2",
+            *common,
+            f"--output_dir={tmp_path / 'train'}",
+        ],
+    )
+    checkpoint = tmp_path / "train/checkpoints/last"
+    saved = json.loads((checkpoint / "pretrained_model/train_config.json").read_text())["optimizer"]
+    assert saved["type"] == "fused_adam" and saved["fused"] is True
+    config = checkpoint / "pretrained_model/train_config.json"
+    lerobot_script(
+        monkeypatch, "lerobot-train", [f"--config_path={config}", "--resume=true", "--steps=4", *common]
+    )
+    groups = json.loads(
+        (tmp_path / "train/checkpoints/last/training_state/optimizer_param_groups.json").read_text()
+    )
+    assert (tmp_path / "train/checkpoints/000004").is_dir() and groups[0]["fused"] is True
+
+
 def test_the_plugin_is_imported_from_where_it_was_installed():
     """Under `make test` the package is installed with a plain (non-editable) `pip install .`; the suite
     must test that copy, not the source tree."""

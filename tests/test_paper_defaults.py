@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import torch
 from lerobot.optim.optimizers import AdamConfig
 
 from lerobot_primenet.bench.config import SweepConfig
@@ -29,6 +30,11 @@ def test_primenet_defaults_are_the_papers_mujoco_settings():
     assert cfg.loss == "mse" and cfg.lr_schedule == "linear_decay"
     optimizer = cfg.get_optimizer_preset()
     assert isinstance(optimizer, AdamConfig) and optimizer.lr == 1e-4 and optimizer.weight_decay == 0.0
+    # Adam with torch's fused kernel: the same update up to float rounding (test_training_loop_parity.py)
+    assert (
+        optimizer.type == "fused_adam"
+        and optimizer.build([torch.nn.Parameter(torch.zeros(1))]).defaults["fused"]
+    )
 
 
 def test_the_one_deviation_is_lerobots_gradient_clipping_and_the_protocol_config_removes_it():

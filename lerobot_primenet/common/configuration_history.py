@@ -15,6 +15,7 @@ from lerobot.optim import AdamConfig
 from lerobot.utils.constants import OBS_STATE
 
 from .backbones import IMAGE_BACKBONES
+from .optimizers import FusedAdamConfig
 from .schedulers import LinearDecaySchedulerConfig, PlateauDecaySchedulerConfig
 
 KEY_INPUT_CHOICES = ("last_frame", "last_k_frames")
@@ -106,6 +107,10 @@ class HistoryBCConfig(PreTrainedConfig):
     # Gradient-norm clipping of the preset; 0 = none. 10 is LeRobot's AdamConfig default; the paper
     # mentions no clipping, so its protocol configs set 0.
     optimizer_grad_clip_norm: float = 10.0
+    # Adam's fused kernel (one call per parameter group; :mod:`lerobot_primenet.common.optimizers`): the
+    # same update up to float rounding and markedly faster on small networks. False = LeRobot's plain
+    # ``adam`` (torch's default kernels), the preset of checkpoints saved before this option.
+    optimizer_fused: bool = True
     # Learning-rate schedule of the preset: "linear_decay" (to 0 over the run's steps, the paper's
     # MuJoCo schedule), "plateau_decay" (x0.1 after 5000 steps without a lower training loss, until
     # 1e-7: the paper's CARLA schedule) or "constant".
@@ -183,7 +188,8 @@ class HistoryBCConfig(PreTrainedConfig):
         }
 
     def get_optimizer_preset(self) -> AdamConfig:
-        return AdamConfig(
+        preset = FusedAdamConfig if self.optimizer_fused else AdamConfig
+        return preset(
             lr=self.optimizer_lr,
             betas=self.optimizer_betas,
             eps=self.optimizer_eps,

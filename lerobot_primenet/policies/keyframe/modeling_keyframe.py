@@ -111,7 +111,7 @@ class KeyFramePolicy(HistoryPolicy):
         if self.in_apm_pretraining():
             apm_error = self.apm_error(batch)
             if training_step:
-                self.num_train_steps += 1
+                self.num_train_steps.add_(1)  # in place: no module attribute set per step
             info = {"apm_loss": apm_error.mean().item(), "apm_pretraining": 1.0}
             return reduce_loss(apm_error, reduction), info
         self.freeze_apm()
@@ -119,7 +119,7 @@ class KeyFramePolicy(HistoryPolicy):
             apm_error = self.apm_error(batch)
         if training_step:
             self.add_to_reservoir(apm_error)
-            self.num_train_steps += 1
+            self.num_train_steps.add_(1)  # in place: no module attribute set per step
         threshold = self.keyframe_threshold(apm_error)
         weights = self.keyframe_weights(apm_error, threshold)
         bc = self.bc_loss(self.predict(*self.split_batch(batch)), self.target_actions(batch))

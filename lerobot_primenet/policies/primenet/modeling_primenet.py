@@ -158,7 +158,7 @@ class PrimeNetPolicy(HistoryPolicyMixin, PreTrainedPolicy):
         else:
             loss = main_loss + self.config.priming_loss_weight * priming_loss
         if self.training and torch.is_grad_enabled():
-            self.num_train_steps += 1
+            self.num_train_steps.add_(1)  # in place: no module attribute set per step
         info = {  # read off the graph: logging adds no autograd work
             "main_loss": main_loss.detach().mean().item(),
             "priming_loss": priming_loss.detach().mean().item(),
