@@ -45,15 +45,36 @@ def test_features_are_the_stock_types_at_the_chosen_size():
     assert small.features["agent_pos"] == stock.features["agent_pos"]
 
 
-@pytest.mark.parametrize("shadows,anti_aliasing", [(False, False), (True, True)])
-def test_shadows_and_anti_aliasing_are_set_before_the_first_frame(shadows, anti_aliasing):
-    vec = _vector(image_size=16, shadows=shadows, anti_aliasing=anti_aliasing)
+@pytest.mark.parametrize("shadows,anti_aliasing,reflections", [(False, False, False), (True, True, True)])
+def test_shadows_anti_aliasing_and_reflections_are_set_before_the_first_frame(
+    shadows, anti_aliasing, reflections
+):
+    vec = _vector(image_size=16, shadows=shadows, anti_aliasing=anti_aliasing, reflections=reflections)
     try:
         vec.reset(seed=[0])
-        quality = vec.envs[0].unwrapped._env.model.vis.quality
+        model = vec.envs[0].unwrapped._env.model
+        quality = model.vis.quality
         assert (quality.shadowsize > 0) == shadows and (quality.offsamples > 0) == anti_aliasing
+        assert (model.mat_reflectance > 0).any() == reflections
     finally:
         vec.close()
+
+
+@pytest.mark.parametrize("task", ["push-v3", "door-open-v3"])
+def test_without_reflections_corner2_sees_the_same_frames(task):
+    """The reflecting floor lies under the table, out of ``corner2``'s view: turning reflections off saves
+    a scene pass per frame and changes no pixel."""
+    envs = [_vector(task, image_size=48, reflections=on) for on in (True, False)]
+    try:
+        frames = [vec.reset(seed=[3])[0]["pixels"] for vec in envs]
+        assert np.array_equal(*frames)
+        actions = np.random.default_rng(0).uniform(-1, 1, (8, 1, 4)).astype(np.float32)
+        for action in actions:
+            frames = [vec.step(action)[0]["pixels"] for vec in envs]
+            assert np.array_equal(*frames)
+    finally:
+        for vec in envs:
+            vec.close()
 
 
 def test_the_scripted_policy_succeeds_on_three_seeded_push_episodes():

@@ -1,7 +1,8 @@
 """LeRobot env type ``metaworld_small``: ``--env.type=metaworld_small --env.task=push-v3 --env.image_size=64``.
 
 LeRobot's own ``metaworld`` env type (same tasks, task groups, features, ``features_map`` and processors)
-with frames of ``image_size`` pixels a side and the renderer's shadows and anti-aliasing off by default
+with frames of ``image_size`` pixels a side and the renderer's shadows, anti-aliasing and reflections off by
+default
 (:mod:`lerobot_primenet.envs.metaworld_small`). A checkpoint trained on stock ``--env.type=metaworld``
 frames evaluates here when ``image_size`` matches its input. Rendering is headless: ``MUJOCO_GL``
 defaults to ``egl`` (:mod:`lerobot_primenet.envs.mujoco_pomdp`, imported with this package). Needs the
@@ -34,6 +35,8 @@ class MetaworldSmallEnv(MetaworldEnv):
         image_size: side of the square frames [px] (LeRobot's stock type: 480).
         shadows: draw the shadow map (off: faster, and no cast shadow to read the scene from).
         anti_aliasing: offscreen multisampling (off: faster; edges are a pixel sharp).
+        reflections: the materials' mirror reflections (off: a frame costs one scene pass instead of two;
+            the reflecting floor lies under the table, out of ``corner2``'s view on the tasks tested).
         episode_length: steps before an episode is cut short, at most MetaWorld's 500 (the length LeRobot's
             stock type always runs, whatever its ``episode_length`` says).
     """
@@ -43,6 +46,7 @@ class MetaworldSmallEnv(MetaworldEnv):
     image_size: int = 64
     shadows: bool = False
     anti_aliasing: bool = False
+    reflections: bool = False
 
     def __post_init__(self):
         if self.image_size < 8:
@@ -73,6 +77,7 @@ class MetaworldSmallEnv(MetaworldEnv):
             "episode_length": self.episode_length,
             "shadows": self.shadows,
             "anti_aliasing": self.anti_aliasing,
+            "reflections": self.reflections,
         }
 
     def create_envs(self, n_envs: int, use_async_envs: bool = False):

@@ -1,9 +1,11 @@
 """LeRobot's MetaWorld env, rendered small: the same tasks, observation and success signal, at a chosen
-image size without shadows or anti-aliasing (the settings that make the stock 480x480 frames slow on a CPU).
+image size without shadows, anti-aliasing or reflections (the settings that make the stock 480x480 frames
+slow on a CPU).
 
 :class:`SmallMetaworldEnv` is ``lerobot.envs.metaworld.MetaworldEnv`` where the MetaWorld env it builds
 renders ``image_size`` x ``image_size`` frames (LeRobot's builds MetaWorld's default 480x480 and only sizes
-its observation space from its arguments), with the shadow map and the offscreen multisampling turned off
+its observation space from its arguments), with the shadow map, the offscreen multisampling and the
+materials' reflectance (MuJoCo renders the whole scene a second time for a reflecting plane) turned off
 before the first frame is drawn. It adds what the plugin's tools read: MetaWorld's full state as
 ``info["true_observation"]`` and a log of the seeded episodes (success, steps). Everything else (camera
 ``corner2`` and its flip, seeded object positions, ``is_success``, the reset after a finished episode) is
@@ -46,7 +48,14 @@ if mujoco.mjNEQDATA > len(METAWORLD_WELD):
     SawyerMocapBase.reset_mocap_welds = reset_mocap_welds
 
 
-def make_metaworld_task(name: str, image_size: int, camera_name: str, shadows: bool, anti_aliasing: bool):
+def make_metaworld_task(
+    name: str,
+    image_size: int,
+    camera_name: str,
+    shadows: bool,
+    anti_aliasing: bool,
+    reflections: bool = False,
+):
     """MetaWorld's MT1 task ``name`` as LeRobot builds it, rendering ``image_size`` square frames."""
     mt1 = metaworld.MT1(name, seed=42)
     env = mt1.train_classes[name](
@@ -58,6 +67,8 @@ def make_metaworld_task(name: str, image_size: int, camera_name: str, shadows: b
         env.model.vis.quality.shadowsize = 0
     if not anti_aliasing:
         env.model.vis.quality.offsamples = 0
+    if not reflections:  # a visual property only: the physics never reads it
+        env.model.mat_reflectance[:] = 0.0
     if camera_name == "corner2":  # LeRobot's view of the table
         env.model.cam_pos[2] = [0.75, 0.075, 0.7]
     env.reset()
@@ -76,6 +87,7 @@ class SmallMetaworldEnv(MetaworldEnv):
         episode_length: int = 500,
         shadows: bool = False,
         anti_aliasing: bool = False,
+        reflections: bool = False,
         camera_name: str = "corner2",
         obs_type: str = "pixels_agent_pos",
         render_mode: str = "rgb_array",
@@ -91,6 +103,7 @@ class SmallMetaworldEnv(MetaworldEnv):
             visualization_height=image_size,
         )
         self.image_size, self.shadows, self.anti_aliasing = image_size, shadows, anti_aliasing
+        self.reflections = reflections
         self._max_episode_steps = episode_length  # lerobot-eval's rollout length; step() truncates there
         # (success, steps) of every episode started by a *seeded* reset, as LeRobot's evaluation starts the
         # episodes it counts (the reset the base class does after an episode ends is not seeded)
@@ -100,7 +113,12 @@ class SmallMetaworldEnv(MetaworldEnv):
     def _ensure_env(self) -> None:
         if self._env is None:
             self._env = make_metaworld_task(
-                self._env_name, self.image_size, self.camera_name, self.shadows, self.anti_aliasing
+                self._env_name,
+                self.image_size,
+                self.camera_name,
+                self.shadows,
+                self.anti_aliasing,
+                self.reflections,
             )
 
     # MetaWorld's full state (hand, gripper, object and goal positions; what its scripted policies read)
