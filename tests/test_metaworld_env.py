@@ -62,7 +62,7 @@ def test_shadows_anti_aliasing_and_reflections_are_set_before_the_first_frame(
 
 @pytest.mark.parametrize("task", ["push-v3", "door-open-v3"])
 def test_without_reflections_corner2_sees_the_same_frames(task):
-    """The reflecting floor lies under the table, out of ``corner2``'s view: turning reflections off saves
+    """No reflection shows in ``corner2``'s frames: turning reflections off saves
     a scene pass per frame and changes no pixel."""
     envs = [_vector(task, image_size=48, reflections=on) for on in (True, False)]
     try:

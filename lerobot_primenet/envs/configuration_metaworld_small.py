@@ -36,7 +36,7 @@ class MetaworldSmallEnv(MetaworldEnv):
         shadows: draw the shadow map (off: faster, and no cast shadow to read the scene from).
         anti_aliasing: offscreen multisampling (off: faster; edges are a pixel sharp).
         reflections: the materials' mirror reflections (off: a frame costs one scene pass instead of two;
-            the reflecting floor lies under the table, out of ``corner2``'s view on the tasks tested).
+            ``corner2``'s frames of push, pick-place and door-open are the same without them).
         episode_length: steps before an episode is cut short, at most MetaWorld's 500 (the length LeRobot's
             stock type always runs, whatever its ``episode_length`` says).
     """
