@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("highway_env")
 
 import pygame  # noqa: E402
-from highway_env.road.road import Road  # noqa: E402
+from highway_env.road.road import Road, RoadNetwork  # noqa: E402
 from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 
 from lerobot_primenet.datasets import expert_actor, read_recording_info, record_dataset  # noqa: E402
@@ -19,6 +19,7 @@ from lerobot_primenet.envs.urban_corridor import (  # noqa: E402
     AMBER,
     GREEN,
     RED,
+    CorridorLane,
     CorridorRoad,
     clearly_apart,
     moving_box,
@@ -327,6 +328,39 @@ def test_dense_traffic_runs_as_with_highway_envs_collision_check_on_every_close_
     for seed, (frames, outcomes, final) in enumerate(runs):
         ref_frames, ref_outcomes, ref_final = drive(seed)
         assert np.array_equal(frames, ref_frames) and outcomes == ref_outcomes and final == ref_final
+
+
+@pytest.mark.parametrize("traffic", ["regular", "dense"])
+def test_the_corridor_network_drives_as_highway_envs_straight_road_network(monkeypatch, traffic):
+    """The network of :class:`CorridorLane` and :class:`CorridorNetwork` gives the same routes, bit for bit
+    (frames, outcomes, every vehicle's final state), as highway-env's own straight road network: the expert
+    drives (stops at lights, restarts), the traffic changes lanes."""
+    import lerobot_primenet.envs.urban_driving as urban_driving
+
+    def states(env):
+        return [(*v.position, v.heading, v.speed, v.crashed, v.lane_index) for v in env.road.vehicles]
+
+    def drive(seed):
+        env = make_urban_driving_env(traffic=traffic, signals="heads", view="forward")
+        frames, info = rollout(env, seed, expert_policy, steps=250)
+        return frames, [i["outcome"] for i in info], states(env)
+
+    runs = [drive(seed) for seed in range(2)]
+    monkeypatch.setattr(
+        urban_driving,
+        "corridor_network",
+        lambda lanes, length, speed_limit: RoadNetwork.straight_road_network(
+            lanes=lanes, length=length, speed_limit=speed_limit
+        ),
+    )
+    for seed, (frames, outcomes, final) in enumerate(runs):
+        ref_frames, ref_outcomes, ref_final = drive(seed)
+        assert np.array_equal(frames, ref_frames) and outcomes == ref_outcomes and final == ref_final
+
+
+def test_a_corridor_lane_runs_along_x():
+    with pytest.raises(ValueError, match="along \\+x"):
+        CorridorLane([0.0, 0.0], [10.0, 1.0])
 
 
 def test_forward_view_greys_only_the_pixels_it_samples_as_the_whole_drawing_would_be():

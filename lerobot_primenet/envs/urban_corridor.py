@@ -19,6 +19,9 @@ Pieces, each a small subclass of highway-env's own classes (no fork):
   (stock: O(N^2) pure Python), and whose vehicles far ahead of the ego are advanced at constant speed
   instead of being simulated (they are out of view and cannot interact with the ego), so dense traffic
   stays fast.
+* :func:`corridor_network` -- highway-env's straight road network, of lanes along +x
+  (:class:`CorridorLane`) whose coordinates and closest-lane search (:class:`CorridorNetwork`) take
+  fewer numpy calls for the same numbers.
 
 Tensor/array conventions: positions are metres, x along the road (the route runs from x=0 to
 ``route_length``), y across it (lane ``i`` has its centre at ``y = LANE_WIDTH * i``).
@@ -35,7 +38,8 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
 
 import numpy as np  # noqa: E402
-from highway_env.road.road import Road  # noqa: E402
+from highway_env.road.lane import LineType, StraightLane  # noqa: E402
+from highway_env.road.road import LaneIndex, Road, RoadNetwork  # noqa: E402
 from highway_env.vehicle.behavior import IDMVehicle  # noqa: E402
 from highway_env.vehicle.kinematics import Vehicle  # noqa: E402
 
@@ -155,6 +159,51 @@ class SignalAwareIDMVehicle(IDMVehicle):
             delta=self.DELTA,
         )
         return min(acc, stop)
+
+
+class CorridorLane(StraightLane):
+    """highway-env's ``StraightLane`` for a lane along +x. Its direction is exactly (1, 0), so the two dot
+    products of ``StraightLane.local_coordinates`` are the offsets from its start: the same numbers, from
+    two subtractions (the simulation asks every vehicle's coordinates several times a step)."""
+
+    def __init__(self, start, end, **kwargs) -> None:
+        super().__init__(start, end, **kwargs)
+        if self.direction[0] != 1.0 or self.direction[1] != 0.0:
+            raise ValueError(f"A CorridorLane runs along +x; got one from {start} to {end}.")
+
+    def local_coordinates(self, position: np.ndarray) -> tuple[float, float]:
+        return float(position[0] - self.start[0]), float(position[1] - self.start[1])
+
+
+class CorridorNetwork(RoadNetwork):
+    """A ``RoadNetwork`` whose closest-lane search keeps the running minimum instead of a list for
+    ``np.argmin``: the same lane (the first of equal distances), asked once per vehicle and step."""
+
+    def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None) -> LaneIndex:
+        closest, closest_distance = None, None
+        for _from, to_dict in self.graph.items():
+            for _to, lanes in to_dict.items():
+                for _id, lane in enumerate(lanes):
+                    distance = lane.distance_with_heading(position, heading)
+                    if closest_distance is None or distance < closest_distance:
+                        closest, closest_distance = (_from, _to, _id), distance
+        return closest
+
+
+def corridor_network(lanes: int, length: float, speed_limit: float) -> CorridorNetwork:
+    """highway-env's ``RoadNetwork.straight_road_network(lanes, length=length, speed_limit=speed_limit)``
+    (lanes ``"0" -> "1"`` from x = 0, LANE_WIDTH apart, a solid line on both outer edges, stripes between)
+    built of :class:`CorridorLane` in a :class:`CorridorNetwork`."""
+    network = CorridorNetwork()
+    for i in range(lanes):
+        y = i * LANE_WIDTH
+        line_types = [
+            LineType.CONTINUOUS_LINE if i == 0 else LineType.STRIPED,
+            LineType.CONTINUOUS_LINE if i == lanes - 1 else LineType.NONE,
+        ]
+        lane = CorridorLane([0.0, y], [length, y], line_types=line_types, speed_limit=speed_limit)
+        network.add_lane("0", "1", lane)
+    return network
 
 
 # a gap this wide [m] is far above the rounding of highway-env's own separating-axis arithmetic

@@ -27,7 +27,6 @@ import pygame
 from highway_env.envs.common.abstract import AbstractEnv
 from highway_env.envs.common.observation import ObservationType
 from highway_env.road.graphics import RoadGraphics, WorldSurface
-from highway_env.road.road import RoadNetwork
 
 from .urban_corridor import (
     GREEN,
@@ -38,6 +37,7 @@ from .urban_corridor import (
     EgoVehicle,
     SignalAwareIDMVehicle,
     TrafficLight,
+    corridor_network,
 )
 from .urban_driving_spec import (
     IMAGE_CHANNEL_CHOICES,
@@ -248,9 +248,7 @@ class UrbanCorridorEnv(AbstractEnv):
         c, rng = self.config, self.np_random
         self.traffic_level = c["traffic"] if c["traffic"] != "mixed" else str(rng.choice(TRAFFIC_LEVELS))
         length = float(c["route_length"])
-        network = RoadNetwork.straight_road_network(
-            lanes=c["lanes"], length=length + 60.0, speed_limit=c["speed_limit"]
-        )
+        network = corridor_network(c["lanes"], length + 60.0, c["speed_limit"])
         self.road = CorridorRoad(
             network=network,
             np_random=np.random.RandomState(int(rng.integers(2**31))),
