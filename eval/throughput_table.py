@@ -2,8 +2,9 @@
 
     python eval/throughput_table.py [--before=088e973] [--after=COMMIT]
 
-Reads ``eval/results/run_profile/run_profile_<commit>_<label>.json`` (``eval/profile_run.py``) and
-``eval/results/throughput/step_speed.json`` (``eval/bench_step.py``) and writes
+Reads ``eval/results/run_profile/run_profile_<commit>_<label>.json`` (``eval/profile_run.py``),
+``eval/results/throughput/step_speed.json`` (``eval/bench_step.py``) and the env-step benchmarks'
+results (frozen finished sub-envs, the corridor's road network, MetaWorld frames) and writes
 ``eval/results/throughput/speed_table.md``: the targets of the throughput work against what was measured,
 each a ratio measured in one run, and where each profiled run's wall time went, before and after.
 """
@@ -36,6 +37,10 @@ class SpeedTableArgs:
     committed_protocol: str = str(RESULTS / "paper_mujoco/runs/hopper_noisy_velocity/primenet")
     profiles: str = str(RESULTS / "run_profile")
     step_speed: str = str(RESULTS / "throughput/step_speed.json")
+    # env-step benchmarks (eval/bench_eval_freeze.py, eval/bench_driving_network.py, eval/bench_metaworld_render.py)
+    eval_freeze: str = str(RESULTS / "eval_freeze_driving_forward_small.json")
+    driving_network: str = str(RESULTS / "throughput/driving_network.json")
+    metaworld_render: str = str(RESULTS / "throughput/metaworld_render.json")
     out: str = str(RESULTS / "throughput/speed_table.md")
 
 
@@ -89,6 +94,43 @@ def step_rows(step: dict) -> list[dict]:
             if key in step
         ),
     ]
+
+
+def env_rows(args: SpeedTableArgs) -> list[dict]:
+    """The evaluation-side changes, each against the driving bar (an evaluation of 300 routes >= 3x faster,
+    same outcomes) or reported: frozen finished sub-envs, the corridor's road network, MetaWorld frames
+    without reflections. The driving ones multiply, the policy's and LeRobot's shares stay."""
+    rows = []
+    freeze = json.loads(Path(args.eval_freeze).read_text())
+    rows.append(
+        {
+            "target": f"driving evaluation, CPU s: LeRobot's vector env / frozen finished sub-envs ({freeze['suite']})",
+            "bar": ">= 3 (300 routes, all changes)",
+            "measured": f"{freeze['base_over_frozen']:.2f} (same outcomes: {freeze['episode_metrics_identical']})",
+            "where": Path(args.eval_freeze).with_suffix(".md").name,
+        }
+    )
+    network = pd.DataFrame(json.loads(Path(args.driving_network).read_text())["rows"]).set_index("traffic")
+    rows.append(
+        {
+            "target": "driving env steps: highway-env's road network / the corridor's (empty, regular, dense)",
+            "bar": ">= 3 (300 routes, all changes)",
+            "measured": " / ".join(f"{r:.2f}" for r in network["ratio"])
+            + f" (same routes: {bool(network['same frames, rewards and outcomes'].all())})",
+            "where": "driving_network.md",
+        }
+    )
+    render = pd.DataFrame(json.loads(Path(args.metaworld_render).read_text())["rows"])
+    rows.append(
+        {
+            "target": "metaworld_small env steps: reflections on / off (" + ", ".join(render["task"]) + ")",
+            "bar": "(reported)",
+            "measured": " / ".join(f"{r:.2f}" for r in render["on / off"])
+            + f" (same frames: {bool(render['same frames and states'].all())})",
+            "where": "metaworld_render.md",
+        }
+    )
+    return rows
 
 
 def profile_rows(
@@ -171,6 +213,7 @@ def main(argv: list[str] | None = None) -> str:
         step_rows(step)
         + profile_rows(profiles, args.before, after, args.paired)
         + protocol_rows(Path(args.protocol_run), Path(args.committed_protocol), after)
+        + env_rows(args)
     )
     lines = [
         "# Throughput: targets and measured ratios",
@@ -188,7 +231,8 @@ def main(argv: list[str] | None = None) -> str:
         *markdown_lines(phase_table(profiles).reset_index(names="phase")),
         "",
         f"`python eval/throughput_table.py` from {', '.join(sorted(p.name for p in Path(args.profiles).glob('*.json')))}"
-        f" and {Path(args.step_speed).name}",
+        f", {Path(args.step_speed).name} and the env-step results "
+        f"({', '.join(Path(p).name for p in (args.eval_freeze, args.driving_network, args.metaworld_render))})",
     ]
     text = "\n".join(lines) + "\n"
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
