@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import draccus
 import numpy as np
 import pandas as pd
 
-from lerobot_primenet.common.provenance import provenance, write_named_result
-from lerobot_primenet.common.tables import markdown_lines
+from lerobot_primenet.common.provenance import write_table_result
 
 
 @dataclass
@@ -94,16 +92,11 @@ def time_level(traffic: str, routes: int) -> dict:
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     args = draccus.parse(NetworkBenchArgs, args=argv)
     table = pd.DataFrame([time_level(traffic, args.routes) for traffic in args.traffic])
-    lines = [
+    title = (
         f"Urban corridor env steps (forward view, 32x64, signal heads), highway-env's straight road network "
-        f"against the corridor's ({args.routes} expert-driven routes per traffic level, steps interleaved, one run)",
-        "",
-        *markdown_lines(table.round(2)),
-    ]
-    meta = provenance("python eval/bench_driving_network.py", argv)
-    write_named_result(
-        Path(args.out), args.name, meta, {"args": vars(args), "rows": table.to_dict("records")}, lines
+        f"against the corridor's ({args.routes} expert-driven routes per traffic level, steps interleaved, one run)"
     )
+    write_table_result("eval/bench_driving_network.py", argv, args, title, table)
     return table
 
 

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import draccus
 import numpy as np
 import pandas as pd
 
-from lerobot_primenet.common.provenance import provenance, write_named_result
-from lerobot_primenet.common.tables import markdown_lines
+from lerobot_primenet.common.provenance import write_table_result
 
 
 @dataclass
@@ -68,16 +66,11 @@ def time_task(task: str, args: RenderBenchArgs) -> dict:
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     args = draccus.parse(RenderBenchArgs, args=argv)
     table = pd.DataFrame([time_task(task, args) for task in args.tasks])
-    lines = [
+    title = (
         f"`metaworld_small` env steps at {args.image_size} px, with and without reflections "
-        f"({args.rounds} seeded episodes of {args.steps} random-action steps per task, steps interleaved, one run)",
-        "",
-        *markdown_lines(table.round(2)),
-    ]
-    meta = provenance("python eval/bench_metaworld_render.py", argv)
-    write_named_result(
-        Path(args.out), args.name, meta, {"args": vars(args), "rows": table.to_dict("records")}, lines
+        f"({args.rounds} seeded episodes of {args.steps} random-action steps per task, steps interleaved, one run)"
     )
+    write_table_result("eval/bench_metaworld_render.py", argv, args, title, table)
     return table
 
 

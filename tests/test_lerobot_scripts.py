@@ -64,38 +64,15 @@ def test_lerobot_train_saves_the_fused_adam_preset_and_resumes_with_it(
     tmp_path, monkeypatch, hopper_pomdp_dataset
 ):
     monkeypatch.chdir(tmp_path)
-    common = [
-        "--batch_size=8",
-        "--save_freq=2",
-        "--env_eval_freq=0",
-        "--num_workers=0",
-        "--wandb.enable=false",
-    ]
-    lerobot_script(
-        monkeypatch,
-        "lerobot-train",
-        [
-            "--policy.type=primenet",
-            "--policy.device=cpu",
-            "--policy.push_to_hub=false",
-            "--dataset.repo_id=test/tiny",
-            f"--dataset.root={hopper_pomdp_dataset}",
-            "--steps=2",
-            *common,
-            f"--output_dir={tmp_path / 'train'}",
-        ],
-    )
-    checkpoint = tmp_path / "train/checkpoints/last"
-    saved = json.loads((checkpoint / "pretrained_model/train_config.json").read_text())["optimizer"]
+    checkpoint = train_primenet_briefly(monkeypatch, tmp_path, "test/tiny", [], hopper_pomdp_dataset)
+    config = checkpoint / "train_config.json"
+    saved = json.loads(config.read_text())["optimizer"]
     assert saved["type"] == "fused_adam" and saved["fused"] is True
-    config = checkpoint / "pretrained_model/train_config.json"
-    lerobot_script(
-        monkeypatch, "lerobot-train", [f"--config_path={config}", "--resume=true", "--steps=4", *common]
-    )
+    lerobot_script(monkeypatch, "lerobot-train", [f"--config_path={config}", "--resume=true", "--steps=6"])
     groups = json.loads(
         (tmp_path / "train/checkpoints/last/training_state/optimizer_param_groups.json").read_text()
     )
-    assert (tmp_path / "train/checkpoints/000004").is_dir() and groups[0]["fused"] is True
+    assert (tmp_path / "train/checkpoints/000006").is_dir() and groups[0]["fused"] is True
 
 
 def test_the_plugin_is_imported_from_where_it_was_installed():
@@ -112,8 +89,9 @@ def test_the_plugin_is_imported_from_where_it_was_installed():
         assert Path(sysconfig.get_paths()["purelib"]) in location.parents, location
 
 
-def train_primenet_briefly(monkeypatch, tmp_path, repo_id: str, policy_flags: list[str]):
-    """Three `lerobot-train` steps of PrimeNet on the dataset at ``tmp_path / "dataset"``; its checkpoint."""
+def train_primenet_briefly(monkeypatch, tmp_path, repo_id: str, policy_flags: list[str], dataset_root=None):
+    """Three `lerobot-train` steps of PrimeNet on the dataset at ``dataset_root`` (default
+    ``tmp_path / "dataset"``); its checkpoint."""
     lerobot_script(
         monkeypatch,
         "lerobot-train",
@@ -123,7 +101,7 @@ def train_primenet_briefly(monkeypatch, tmp_path, repo_id: str, policy_flags: li
             "--policy.push_to_hub=false",
             *policy_flags,
             f"--dataset.repo_id={repo_id}",
-            f"--dataset.root={tmp_path / 'dataset'}",
+            f"--dataset.root={dataset_root or tmp_path / 'dataset'}",
             "--dataset.use_imagenet_stats=false",
             "--steps=3",
             "--batch_size=4",

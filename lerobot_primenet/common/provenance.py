@@ -134,3 +134,13 @@ def write_named_result(out: Path, name: str, meta: dict, payload: dict, lines: l
     (out / f"{name}.json").write_text(json.dumps({**meta, **payload}, indent=2))
     print(text)
     return text
+
+
+def write_table_result(script: str, argv: list[str] | None, args, title: str, table) -> str:
+    """A benchmark script's table (a DataFrame, rounded to 2 decimals) under ``title``, written by
+    :func:`write_named_result` as ``args.name`` into ``args.out`` with the script's arguments and rows."""
+    from .tables import markdown_lines
+
+    lines = [title, "", *markdown_lines(table.round(2))]
+    payload = {"args": vars(args), "rows": table.to_dict("records")}
+    return write_named_result(Path(args.out), args.name, provenance(f"python {script}", argv), payload, lines)
