@@ -278,3 +278,13 @@ def test_the_study_rule_names_a_form_that_beats_both_baselines_and_flips_when_it
     assert one_seed["answer"].startswith("not decided yet")
     no_gap = judge(study_rows(kio, bc, [1900.0, 2000.0, 2100.0], bc, [0.3, 0.3, 0.3]), ["primenet"])
     assert no_gap["answer"].startswith("not asked") and no_gap["variants"][0]["follows_prime"] == "partly"
+
+
+def test_the_study_page_of_a_column_without_primenet_runs_says_so_instead_of_an_empty_table():
+    from lerobot_primenet.bench.priming_study import render
+
+    rows = study_rows([1000.0, 1100.0], [1500.0, 1600.0], [1.0, 2.0], [1.0, 2.0], [0.1, 0.1])
+    rows = {k: v for k, v in rows.items() if not k.startswith("primenet")}  # only the baselines finished
+    page = render({"a_column": rows}, ["primenet"], "source")
+    assert "No PrimeNet-family run has finished yet." in page and "|  |" not in page
+    assert "**Answer: no:" in page or "**Answer: not" in page

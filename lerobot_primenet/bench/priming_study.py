@@ -133,8 +133,11 @@ def render(results: dict, variants: list[str], source: str) -> str:
             "",
             f"Copycat gap (key-input-only − vanilla BC): {_gap_cell(decided['copycat_gap'])}.",
             "",
-            *markdown_lines(pd.DataFrame(table)),
-            "",
+            *(
+                markdown_lines(pd.DataFrame(table)) + [""]
+                if table
+                else ["No PrimeNet-family run has finished yet.", ""]
+            ),
             f"**Answer: {decided['answer']}.**",
         ]
     return "\n".join([*lines, "", source]) + "\n"
