@@ -2,9 +2,13 @@
 
     python eval/profile_run.py --commit=088e973 --epochs=100 --queues=1
     python eval/profile_run.py --commit=HEAD --epochs=100 --queues=2
+    python eval/profile_run.py --config=configs/priming_study_driving.json --benchmark=driving_forward_small \
+        --steps=2000 --eval_episodes=10 --datasets=eval/results/priming_study_driving/datasets \
+        --label=driving --out=eval/results/throughput
 
 The run is the commit's own ``configs/paper_mujoco.json`` Hopper PrimeNet run (same data, batch, learning
-rate, evaluation and checkpoint cadence) with ``epochs`` instead of the protocol's 1000, launched as
+rate, evaluation and checkpoint cadence; or ``--config``'s ``--benchmark``) with ``epochs`` instead of the
+protocol's 1000 (or ``steps`` instead of the config's, and fewer evaluation episodes), launched as
 ``eval/run_pinned.sh`` launches it: in a git worktree of the commit, through its sweep's one-run command.
 ``--queues=2`` starts a second identical run (the next seed) on the other core at the same time, as the
 sweep's two queues do. Every process is sampled by py-spy (``--subprocesses --idle``), and each sample is
@@ -121,13 +125,13 @@ def worktree(commit: str) -> tuple[str, Path]:
     return short, src
 
 
-def _hopper_entry(entries: list) -> dict:
-    """The Hopper noisy-velocity benchmark of a commit's paper_mujoco.json, as a dict (``use`` or inline)."""
+def _benchmark_entry(entries: list, benchmark: str, config: str) -> dict:
+    """The benchmark of a commit's sweep config whose ``use`` or name contains ``benchmark``, as a dict."""
     for entry in entries:
         entry = {"use": entry} if isinstance(entry, str) else dict(entry)
-        if "hopper_noisy_velocity" in str(entry.get("use", entry.get("name", ""))):
+        if benchmark in str(entry.get("use", entry.get("name", ""))):
             return entry
-    raise ValueError("paper_mujoco.json has no hopper_noisy_velocity benchmark.")
+    raise ValueError(f"{config} has no {benchmark} benchmark.")
 
 
 def _is_primenet(entry) -> bool:
@@ -138,11 +142,19 @@ def _primenet_entry(entry, seeds: list[int]) -> dict:
     return {**({"use": entry} if isinstance(entry, str) else entry), "seeds": seeds}
 
 
-def profile_config(src: Path, out: Path, epochs: int, seeds: list[int]) -> Path:
-    """The commit's paper_mujoco config with only Hopper PrimeNet, ``epochs`` epochs and ``seeds``,
-    written inside the worktree (its ``use`` references resolve against the commit's own pieces)."""
-    paper = json.loads((src / "configs/paper_mujoco.json").read_text())
-    bench = {**_hopper_entry(paper["benchmarks"]), "epochs": epochs}
+def profile_config(src: Path, out: Path, args: ProfileArgs, seeds: list[int]) -> Path:
+    """The commit's sweep config (``args.config``) with only ``args.benchmark``'s PrimeNet runs of
+    ``seeds``, shortened to ``args.epochs`` epochs (or ``args.steps`` steps and ``args.eval_episodes``
+    episodes per evaluation), written inside the worktree (its ``use`` references resolve against the
+    commit's own pieces)."""
+    paper = json.loads((src / args.config).read_text())
+    bench = _benchmark_entry(paper["benchmarks"], args.benchmark, args.config)
+    if args.steps:
+        paper["steps"] = args.steps
+    else:
+        bench["epochs"] = args.epochs
+    if args.eval_episodes:
+        paper["eval_episodes"] = args.eval_episodes
     config = {
         **paper,
         "out": str(out),
@@ -208,10 +220,15 @@ def train_rate(run_folder: Path) -> float:
 
 @dataclass
 class ProfileArgs:
-    """Profile one shortened Hopper PrimeNet protocol run of ``commit`` (alone or beside a second)."""
+    """Profile one shortened PrimeNet protocol run of ``commit`` (alone or beside a second)."""
 
     commit: str = "HEAD"
+    config: str = "configs/paper_mujoco.json"  # the commit's sweep config
+    benchmark: str = "hopper_noisy_velocity"  # its benchmark whose PrimeNet run is profiled
     epochs: int = 100  # the protocol's 1000 epochs shortened (313 steps each; a multiple of 10)
+    steps: int = 0  # instead of epochs: the config's steps shortened to this many (0 = use epochs)
+    eval_episodes: int = 0  # episodes per evaluation suite (0 = the config's)
+    datasets: str = ""  # an already recorded datasets folder of the config, copied instead of recording
     queues: int = 1  # runs at once (1: alone; 2: beside a second identical run, the next seed)
     rate: int = 50  # py-spy samples per second per process
     core: int = 0  # the first run's core (run k gets core + k); two profiles started together take 0 and 1
@@ -232,11 +249,13 @@ def main(argv: list[str] | None = None) -> None:
     shutil.rmtree(run_out, ignore_errors=True)
     datasets = work / "datasets"
     seeds = list(range(args.queues))
-    config = profile_config(src, run_out, args.epochs, seeds)
+    config = profile_config(src, run_out, args, seeds)
     commands = run_commands(src, config, run_out, python)
     if len(commands) != args.queues:
         raise RuntimeError(f"Expected {args.queues} runs, the sweep lists {len(commands)}: {commands}")
-    if datasets.exists():  # recorded by an earlier profile of this commit: the same seeded episodes
+    if args.datasets:  # the sweep's own recording (the same seeded episodes)
+        shutil.copytree(REPO / args.datasets, run_out / "datasets")
+    elif datasets.exists():  # recorded by an earlier profile of this commit: the same seeded episodes
         shutil.copytree(datasets, run_out / "datasets")
     else:  # record first, alone, so that recording is not inside any run's profile
         record = (
@@ -307,11 +326,17 @@ def write_profile(
     """``run_profile_<commit>_<label>.md/.json``: per run, wall time, loop rate and seconds per phase."""
     meta = provenance("python eval/profile_run.py")
     meta.update(profiled_commit=short, label=label, queues=args.queues, epochs=args.epochs)
+    meta.update(
+        config=args.config, benchmark=args.benchmark, steps=args.steps, eval_episodes=args.eval_episodes
+    )
     meta["load_start"] = load_start
     meta["load_end"] = load_end
     phases = list(dict.fromkeys(p for row in rows for p in row["phases_s"]))
     lines = [
-        f"# Run profile: Hopper PrimeNet, {args.epochs} epochs, commit {short}, {label}",
+        f"# Run profile: {args.benchmark} PrimeNet, "
+        + (f"{args.steps} steps" if args.steps else f"{args.epochs} epochs")
+        + (f", {args.eval_episodes} episodes per evaluation suite" if args.eval_episodes else "")
+        + f", commit {short}, {label}",
         "",
         f"Load average (1/5/15 min) at start {load_start}, at end {load_end}.",
         "",
