@@ -41,6 +41,8 @@ class SpeedTableArgs:
     eval_freeze: str = str(RESULTS / "eval_freeze_driving_forward_small.json")
     driving_network: str = str(RESULTS / "throughput/driving_network.json")
     metaworld_render: str = str(RESULTS / "throughput/metaworld_render.json")
+    # profiles of other benchmarks' shortened runs (eval/profile_run.py --config=... --out=eval/results/throughput)
+    other_profiles: str = str(RESULTS / "throughput")
     out: str = str(RESULTS / "throughput/speed_table.md")
 
 
@@ -105,7 +107,7 @@ def env_rows(args: SpeedTableArgs) -> list[dict]:
     rows.append(
         {
             "target": f"driving evaluation, CPU s: LeRobot's vector env / frozen finished sub-envs ({freeze['suite']})",
-            "bar": ">= 3 (300 routes, all changes)",
+            "bar": "(reported: in before the throughput issue)",
             "measured": f"{freeze['base_over_frozen']:.2f} (same outcomes: {freeze['episode_metrics_identical']})",
             "where": Path(args.eval_freeze).with_suffix(".md").name,
         }
@@ -114,12 +116,24 @@ def env_rows(args: SpeedTableArgs) -> list[dict]:
     rows.append(
         {
             "target": "driving env steps: highway-env's road network / the corridor's (empty, regular, dense)",
-            "bar": ">= 3 (300 routes, all changes)",
+            "bar": ">= 3 (an evaluation of 300 routes, same outcomes)",
             "measured": " / ".join(f"{r:.2f}" for r in network["ratio"])
             + f" (same routes: {bool(network['same frames, rewards and outcomes'].all())})",
             "where": "driving_network.md",
         }
     )
+    for path in sorted(Path(args.other_profiles).glob("run_profile_*.json")):
+        record = json.loads(path.read_text())
+        run = record["runs"][0]
+        rows.append(
+            {
+                "target": f"shortened {record['benchmark']} PrimeNet run ({run['steps']} steps) wall / "
+                f"(steps / loop rate), {record['profiled_commit']}",
+                "bar": "(reported)",
+                "measured": f"{run['wall_over_loop']:.2f} ({run['loop_steps_per_s']:.1f} loop steps/s)",
+                "where": path.with_suffix(".md").name,
+            }
+        )
     render = pd.DataFrame(json.loads(Path(args.metaworld_render).read_text())["rows"])
     rows.append(
         {
