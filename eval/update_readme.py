@@ -40,7 +40,7 @@ import pandas as pd
 from lerobot_primenet.bench import paper, paper_nocrash
 from lerobot_primenet.bench.config import Benchmark
 from lerobot_primenet.bench.report import run_commits
-from lerobot_primenet.bench.verdict import gap_text, stock_comparisons
+from lerobot_primenet.bench.verdict import compare, gap_text, stock_comparisons, stock_rows
 from lerobot_primenet.bench.verdict import is_sweep as sweep_results
 from lerobot_primenet.common.tables import markdown_lines
 
@@ -62,6 +62,7 @@ STUDY_LABELS = ("short-budget study", "sensitivity study")
 PAPER_MUJOCO, PAPER_DRIVING = "paper_mujoco", "paper_driving"
 PAPER_MUJOCO_EXTRA = ("paper_walker2d",)  # sweeps at table 2's protocol on tasks it has no column for
 HEADLINE = (("bench", "return"), ("bench_driving", "success %"))
+METAWORLD = "metaworld"  # LeRobot's own MetaWorld env type, beyond the paper: success per task
 REFERENCE, BASELINE = "primenet", "vanilla_bc"
 
 
@@ -136,7 +137,9 @@ def columns(rows: dict) -> list[tuple[str, str]]:
 
 def headline(results: Path) -> str:
     """The README's results at a glance: the paper-protocol summaries, then the short-budget table."""
-    return "\n".join([*paper_headline(results), "", short_budget_headline(results)])
+    return "\n".join(
+        [*paper_headline(results), "", *metaworld_headline(results), "", short_budget_headline(results)]
+    )
 
 
 def paper_headline(results: Path) -> list[str]:
@@ -183,6 +186,50 @@ def paper_headline(results: Path) -> list[str]:
             "",
         ]
     return lines[:-1]
+
+
+def scripted_success(folder: Path) -> dict[str, float]:
+    """``{suite: success %}`` of the scripted demonstrator on the sweep's held-out episodes, from the
+    ``demonstrator.json`` that ``python -m lerobot_primenet.bench.demonstrator`` writes."""
+    path = folder / "demonstrator.json"
+    if not path.exists():
+        return {}
+    benchmarks = json.loads(path.read_text())["benchmarks"].values()
+    return {suite: s["pc_success"] for b in benchmarks for suite, s in b["suites"].items()}
+
+
+def metaworld_headline(results: Path) -> list[str]:
+    """PrimeNet's success per MetaWorld task against vanilla BC, key-input-only and every stock row,
+    with the scripted demonstrator's success beside it (the headroom)."""
+    data = load_results(results / METAWORLD)
+    records = compare(data["results"]) if is_sweep(data) else []
+    if not records:
+        return [
+            f"On LeRobot's MetaWorld env type (`configs/{METAWORLD}.json`, beyond the paper): pending, no "
+            "results yet.",
+        ]
+    scripted = scripted_success(results / METAWORLD)
+    against = [BASELINE, "key_input_only", *(row.name for row in stock_rows(data["config"], data["results"]))]
+    rows_out = []
+    for title in dict.fromkeys(r["column"] for r in records):
+        mine = {r["method"]: r for r in records if r["column"] == title}
+        ref = next(iter(mine.values()))
+        suite = title.split()[1]  # "<benchmark> <suite> (success %)"
+        row = {
+            "task": title.replace(" (success %)", ""),
+            "scripted %": f"{scripted[suite]:.0f}" if suite in scripted else None,
+            "PrimeNet %": f"{ref['primenet_mean']:.1f} ± {ref['primenet_std'] or 0:.1f}",
+        }
+        row |= {f"PrimeNet - {name}": gap_text(mine[name]) if name in mine else None for name in against}
+        rows_out.append(row)
+    return [
+        f"Beyond the paper, on LeRobot's MetaWorld env type ([`{METAWORLD}`](docs/results/{METAWORLD}.md), "
+        f"`{config_path(data)}`, runs at commit(s) {', '.join(run_commits(data['results']))}): success % over "
+        "held-out episodes, PrimeNet against each row, the gap's 95% bootstrap interval over seeds; "
+        "**ahead** / **below** only where it excludes 0; stock rows at equal compute.",
+        "",
+        *markdown_lines(pd.DataFrame(rows_out).fillna("–")),
+    ]
 
 
 def short_budget_headline(results: Path) -> str:

@@ -140,6 +140,52 @@ def test_the_readme_stock_table_gives_each_rows_framing_gap_and_compute(tmp_path
     assert "| 2000 (LeRobot's: 100000): under-trained | 600 (90) |" in short
 
 
+def test_the_readme_metaworld_table_gives_each_task_against_bc_and_the_stock_rows(tmp_path):
+    """Per MetaWorld task: the scripted demonstrator's success, PrimeNet's, and PrimeNet's gap to vanilla
+    BC, key-input-only and each stock row with its interval; "pending" before any run."""
+    headline = runpy.run_path(str(REPO / "eval/update_readme.py"))["metaworld_headline"]
+    assert "pending" in headline(tmp_path)[0]
+
+    def row(values):
+        success = {"mean": sum(values) / len(values), "std": 2.0, "values": values}
+        return {"push-v3/pc_success": success, "seeds": len(values), "commits": ["abc1234"],
+                "train_s_mean": 100.0}  # fmt: skip
+
+    sweep = {
+        "command": "python -m lerobot_primenet.bench.sweep --config=configs/metaworld.json",
+        "config": {
+            "steps": 5000,
+            "batch_size": 64,
+            "benchmarks": [{"name": "metaworld_push", "frames": 3000}],
+            "methods": [
+                {"name": "primenet", "policy_type": "primenet"},
+                {"name": "vanilla_bc", "policy_type": "primenet"},
+                {"name": "act_equal", "policy_type": "act", "budget": "equal_compute"},
+            ],
+        },
+        "results": {
+            "metaworld_push": {
+                "primenet": row([80.0, 84.0, 82.0]),
+                "vanilla_bc": row([40.0, 44.0, 42.0]),
+                "act_equal": row([70.0, 90.0]),
+            }
+        },
+    }
+    folder = tmp_path / "metaworld"
+    folder.mkdir()
+    (folder / "results.json").write_text(json.dumps(sweep))
+    demonstrator = {"benchmarks": {"metaworld_push": {"suites": {"push-v3": {"pc_success": 100.0}}}}}
+    (folder / "demonstrator.json").write_text(json.dumps(demonstrator))
+    text = "\n".join(headline(tmp_path))
+    assert "runs at commit(s) abc1234" in text
+    line = next(line for line in text.splitlines() if line.startswith("| metaworld_push push-v3 |"))
+    cells = [cell.strip() for cell in line.strip("|").split("|")]
+    assert cells[1:3] == ["100", "82.0 ± 2.0"]
+    assert cells[3].startswith("+40.0 [") and cells[3].endswith("**ahead**")  # against BC
+    assert cells[4] == "–"  # key-input-only not run
+    assert cells[5].endswith("(2)")  # the stock row has fewer seeds
+
+
 def test_a_generated_block_on_a_docs_page_links_from_that_page(tmp_path):
     relative_links = runpy.run_path(str(REPO / "eval/update_readme.py"))["relative_links"]
     text = "[a](docs/results/bench.md) [b](docs/benchmarks.md#budget-rules) [c](https://x.org/docs/y)"
