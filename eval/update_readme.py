@@ -481,6 +481,15 @@ def related(sweep: str, data: dict, results: Path) -> list[str]:
     return lines
 
 
+def nested(path: Path) -> list[str]:
+    """A markdown file's lines for a section of another page: its own ``# title`` dropped, its other
+    headings one level down."""
+    lines = path.read_text().rstrip().splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    return [f"#{line}" if line.startswith("#") else line for line in lines]
+
+
 def sweep_page(sweep: str, results: Path, docs: Path) -> str:
     folder = results / sweep
     data = load_results(folder)
@@ -506,6 +515,8 @@ def sweep_page(sweep: str, results: Path, docs: Path) -> str:
         lines += [f"![{sweep} {plot.stem}]({rel}/{plot.name})", ""]
     if (folder / "verdict.md").exists():
         lines += ["## Verdict", "", (folder / "verdict.md").read_text().rstrip(), ""]
+    if (folder / "study.md").exists():  # a priming study's decision rule, applied
+        lines += ["## The study's rule applied", "", *nested(folder / "study.md"), ""]
     if (folder / "reproduction.md").exists():
         lines += ["## Beside the paper", "", (folder / "reproduction.md").read_text().rstrip(), ""]
     lines += related(sweep, data, results)

@@ -186,6 +186,15 @@ def test_the_readme_metaworld_table_gives_each_task_against_bc_and_the_stock_row
     assert cells[5].endswith("(2)")  # the stock row has fewer seeds
 
 
+def test_a_study_file_goes_into_its_sweep_page_one_heading_level_down(tmp_path):
+    """A priming study's ``study.md`` becomes a section of the sweep's page: its title dropped, its
+    per-column headings under the section's."""
+    nested = runpy.run_path(str(REPO / "eval/update_readme.py"))["nested"]
+    (tmp_path / "study.md").write_text("# Priming study\n\nThe rule.\n\n## hopper\n\n| a |\n")
+    assert nested(tmp_path / "study.md") == ["", "The rule.", "", "### hopper", "", "| a |"]
+    assert "## The study's rule applied" in (REPO / "docs/results/priming_study_hopper.md").read_text()
+
+
 def test_a_generated_block_on_a_docs_page_links_from_that_page(tmp_path):
     relative_links = runpy.run_path(str(REPO / "eval/update_readme.py"))["relative_links"]
     text = "[a](docs/results/bench.md) [b](docs/benchmarks.md#budget-rules) [c](https://x.org/docs/y)"
