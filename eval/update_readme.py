@@ -226,7 +226,8 @@ def metaworld_headline(results: Path) -> list[str]:
         f"Beyond the paper, on LeRobot's MetaWorld env type ([`{METAWORLD}`](docs/results/{METAWORLD}.md), "
         f"`{config_path(data)}`, runs at commit(s) {', '.join(run_commits(data['results']))}): success % over "
         "held-out episodes, PrimeNet against each row, the gap's 95% bootstrap interval over seeds; "
-        "**ahead** / **below** only where it excludes 0; stock rows at equal compute.",
+        "**ahead** / **below** only where it excludes 0; each stock row's framing: [budget rules]"
+        "(docs/benchmarks.md#budget-rules).",
         "",
         *markdown_lines(pd.DataFrame(rows_out).fillna("–")),
     ]
